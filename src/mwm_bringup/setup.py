@@ -10,8 +10,8 @@ from setuptools import find_packages, setup
 
 package_name = "mwm_bringup"
 
-# Executables started by `ros2 run mwm_bringup <executable>`
-# (here: `ros2_ws/ros2run mwm_bringup <executable>`), installed to lib/mwm_bringup/<executable>.
+# Executables started by `ros2 run mwm_bringup <executable>` (here: `ros2_ws/ros2run`),
+# installed to lib/mwm_bringup/<executable>.
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [

@@ -10,8 +10,8 @@ from setuptools import find_packages, setup
 
 package_name = "mwm_can_bridge"
 
-# Executables started by `ros2 run mwm_can_bridge <executable>`
-# (here: `ros2_ws/ros2run mwm_can_bridge <executable>`), installed to lib/mwm_can_bridge/<executable>.
+# Executables started by `ros2 run mwm_can_bridge <executable>` (here: `ros2_ws/ros2run`),
+# installed to lib/mwm_can_bridge/<executable>.
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [

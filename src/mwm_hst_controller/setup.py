@@ -10,8 +10,8 @@ from setuptools import find_packages, setup
 
 package_name = "mwm_hst_controller"
 
-# Executables started by `ros2 run mwm_hst_controller <executable>`
-# (here: `ros2_ws/ros2run mwm_hst_controller <executable>`), installed to lib/mwm_hst_controller/<executable>.
+# Executables started by `ros2 run mwm_hst_controller <executable>` (here: `ros2_ws/ros2run`),
+# installed to lib/mwm_hst_controller/<executable>.
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [

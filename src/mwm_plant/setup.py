@@ -10,8 +10,8 @@ from setuptools import find_packages, setup
 
 package_name = "mwm_plant"
 
-# Executables started by `ros2 run mwm_plant <executable>`
-# (here: `ros2_ws/ros2run mwm_plant <executable>`), installed to lib/mwm_plant/<executable>.
+# Executables started by `ros2 run mwm_plant <executable>` (here: `ros2_ws/ros2run`),
+# installed to lib/mwm_plant/<executable>.
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [

@@ -1,1 +1,1 @@
-"""mwm_bringup: part of mwm-hil, the hardware-in-the-loop emulator of a hydrostatic telehandler."""
+"""mwm_bringup: a package of mwm-hil, the hardware-in-the-loop telehandler emulator."""

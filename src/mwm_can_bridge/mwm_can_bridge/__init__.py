@@ -1,1 +1,1 @@
-"""mwm_can_bridge: part of mwm-hil, the hardware-in-the-loop emulator of a hydrostatic telehandler."""
+"""mwm_can_bridge: a package of mwm-hil, the hardware-in-the-loop telehandler emulator."""

@@ -1,1 +1,1 @@
-"""mwm_hst_controller: part of mwm-hil, the hardware-in-the-loop emulator of a hydrostatic telehandler."""
+"""mwm_hst_controller: a package of mwm-hil, the hardware-in-the-loop telehandler emulator."""

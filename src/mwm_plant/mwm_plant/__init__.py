@@ -1,1 +1,1 @@
-"""mwm_plant: part of mwm-hil, the hardware-in-the-loop emulator of a hydrostatic telehandler."""
+"""mwm_plant: a package of mwm-hil, the hardware-in-the-loop telehandler emulator."""
