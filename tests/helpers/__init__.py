@@ -1,0 +1,1 @@
+"""Shared helpers of the mwm-hil tests (importable as ``helpers`` from tests/)."""

@@ -1,0 +1,74 @@
+"""Every mwm_interfaces message survives a publish/subscribe round trip between two processes.
+
+A publisher process and a subscriber process, both started from the built workspace with the
+venv's python, on a ROS_DOMAIN_ID of their own, localhost only. The publisher fills every field
+of each message type with a deterministic non-default value (helpers.msg_values.sample); the
+subscriber prints what it received; each type must come back field for field.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+from helpers.msg_values import message_class, sample, to_plain
+from helpers.procs import DomainIdAllocator, ProcessGroup, ros_environment
+from helpers.workspace import Workspace, require_sourced_workspace
+
+MESSAGE_TYPES = [
+    "mwm_interfaces/MachineState",
+    "mwm_interfaces/EnergyBalance",
+    "mwm_interfaces/ActuatorCommand",
+    "mwm_interfaces/OperatorInput",
+    "mwm_interfaces/WorkEnvironment",
+    "mwm_interfaces/ControllerStatus",
+]
+SEED = 3
+
+
+@pytest.fixture(scope="module")
+def received(workspace: Workspace, domain_ids: DomainIdAllocator) -> Iterator[dict[str, Any]]:
+    """Run the publisher/subscriber pair once; the messages the subscriber got, by type."""
+    require_sourced_workspace()
+    domain_id = domain_ids.acquire()
+    group = ProcessGroup(env=ros_environment(domain_id))
+    types = ",".join(MESSAGE_TYPES)
+    try:
+        sub = group.spawn_python(workspace.helpers / "roundtrip_sub.py", "--types", types)
+        sub.wait_for_line("SUBSCRIBED", timeout=30)
+        pub = group.spawn_python(
+            workspace.helpers / "roundtrip_pub.py", "--types", types, "--seed", str(SEED)
+        )
+        pub.wait_for_line("MATCHED", timeout=45)
+        sub.wait_for_line("ALL_RECEIVED", timeout=45)
+        got: dict[str, Any] = {}
+        for line in sub.lines:
+            if line.startswith("RECEIVED "):
+                item = json.loads(line[len("RECEIVED ") :])
+                got[item["type"]] = item["data"]
+        yield got
+    except TimeoutError as exc:
+        pytest.fail(f"round trip did not complete: {exc}\n{group.report()}", pytrace=False)
+    finally:
+        group.stop_all()
+        domain_ids.release(domain_id)
+
+
+@pytest.mark.ros_graph
+@pytest.mark.parametrize("type_name", MESSAGE_TYPES)
+def test_message_roundtrip(type_name: str, received: dict[str, Any]) -> None:
+    cls = message_class(type_name)
+    expected = to_plain(sample(cls, SEED))
+    # the sample really is non-default, so an all-defaults message cannot pass
+    assert expected != to_plain(cls())
+    assert type_name in received, f"{type_name} not received"
+    assert received[type_name] == expected
+
+
+def test_machine_state_nests_energy_balance() -> None:
+    require_sourced_workspace()
+    msg = message_class("mwm_interfaces/MachineState")()
+    assert type(msg.energy).__name__ == "EnergyBalance"
+    assert msg.get_fields_and_field_types()["header"] == "std_msgs/Header"
