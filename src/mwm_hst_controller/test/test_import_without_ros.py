@@ -1,0 +1,30 @@
+"""The control library imports and runs without rclpy."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mwm_hst_controller
+
+
+def test_control_imports_without_rclpy() -> None:
+    pkg_root = Path(mwm_hst_controller.__file__).resolve().parents[1]
+    code = (
+        "import sys\n"
+        "import mwm_hst_controller.control as c\n"
+        "import mwm_hst_controller.control.closed_loop\n"
+        "out = c.HstController().update(0.0, c.OperatorCommand(), c.PlantFeedback(89.0, 0.0))\n"
+        "assert out.pump_current_a == 0.0\n"
+        "assert 'rclpy' not in sys.modules, 'rclpy imported'\n"
+        "print('OK')\n"
+    )
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(pkg_root)
+    r = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 0, r.stderr
+    assert "OK" in r.stdout
