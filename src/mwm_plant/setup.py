@@ -27,7 +27,7 @@ def package_files(pattern: str) -> list[str]:
 data_files = [
     ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
     (f"share/{package_name}", ["package.xml"]),
-    (f"share/{package_name}/config", package_files("config/*.yaml")),
+    (f"share/{package_name}/config", package_files("mwm_plant/config/*.yaml")),
 ]
 
 setup(
@@ -37,7 +37,8 @@ setup(
     # an empty glob installs nothing
     data_files=[(target, files) for target, files in data_files if files],
     install_requires=["setuptools"],
-    zip_safe=True,
+    package_data={package_name: ["config/*.yaml"]},
+    zip_safe=False,
     maintainer="mwm-hil maintainers",
     maintainer_email="mwm-hil@example.com",
     description="Plant model of the hydrostatic telehandler for the mwm-hil emulator.",

@@ -1,0 +1,265 @@
+"""`Plant`: the telehandler powertrain as a Python object around the compiled kernel.
+
+    plant = Plant(load_params())
+    plant.set_environment(slope=0.0, surface="field_path_dry")
+    plant.set_command(pump_current_a=0.6, engine_speed_request=200.0, gear_request=1)
+    plant.advance(0.01)          # machine seconds, fixed internal step (1 ms default)
+    st = plant.state()           # MachineState field names, SI units
+
+Bad input (NaN, inf, out of range, unknown surface) raises ValueError naming the field and
+leaves the plant untouched. Nothing non-finite ever reaches the state: the kernel is checked
+after every advance and a non-finite state raises (it has not happened in the test envelope).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import layout as L
+from .kernel import init_state, kinetic_energy, hydraulic_energy, run
+from .params import load_params, pack
+from .surfaces import DEFAULT_TERRAIN, terrain
+
+ENERGY_KEYS: tuple[tuple[str, int], ...] = (
+    ("fuel_energy", L.X_E_FUEL),
+    ("engine_work", L.X_E_ENG),
+    ("engine_friction_loss", L.X_E_ENGFR),
+    ("pump_loss", L.X_E_PUMP),
+    ("motor_loss", L.X_E_MOTOR),
+    ("line_loss", L.X_E_LINE),
+    ("gearbox_loss", L.X_E_GB),
+    ("differential_loss", L.X_E_DIFF),
+    ("tyre_slip_loss", L.X_E_SLIP),
+    ("rolling_loss", L.X_E_ROLL),
+    ("drag_loss", L.X_E_DRAG),
+    ("brake_loss", L.X_E_BRAKE),
+    ("loading_work", L.X_E_LOAD),
+)
+LOSS_KEYS: tuple[str, ...] = (
+    "pump_loss", "motor_loss", "line_loss", "gearbox_loss", "differential_loss",
+    "tyre_slip_loss", "rolling_loss", "drag_loss", "brake_loss", "loading_work",
+)
+
+MAX_SLOPE_RAD = 0.6  # about 68 %: far beyond what the machine can climb
+
+
+def _finite(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        return float(value)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v}")
+    return v
+
+
+def _in_range(name: str, value: Any, lo: float, hi: float) -> float:
+    v = _finite(name, value)
+    if not lo <= v <= hi:
+        raise ValueError(f"{name} = {v} is out of range [{lo}, {hi}]")
+    return v
+
+
+class Plant:
+    """One emulated machine: state, inputs and parameters of the kernel."""
+
+    def __init__(self, params: Mapping[str, float] | None = None) -> None:
+        self.params: dict[str, float] = dict(params) if params is not None else load_params()
+        self.p = pack(self.params)
+        self.dt = float(self.p[L.P_DT])
+        self.x = np.zeros(L.NX)
+        self.u = np.zeros(L.NU)
+        self.y = np.zeros(L.NY)
+        self._remainder = 0.0
+        self.surface = DEFAULT_TERRAIN
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def reset(self) -> None:
+        """Machine at rest at the origin, engine idling, first gear, commands zero."""
+        init_state(self.x, self.p)
+        self.u[:] = 0.0
+        self.u[L.U_WREQ] = self.p[L.P_E_WIDL]
+        self._remainder = 0.0
+        self.set_environment(surface=self.surface, payload_mass=0.0)
+        self.x[L.X_PAYLOAD] = 0.0
+        self.x[L.X_E_KE0] = kinetic_energy(self.x, self.p) + hydraulic_energy(self.x, self.p)
+        self.y[:] = 0.0
+        run(self.x, self.u, self.p, self.y, 0)
+
+    def set_command(
+        self,
+        pump_current_a: float | None = None,
+        pump_current_b: float | None = None,
+        motor_current: float | None = None,
+        engine_speed_request: float | None = None,
+        gear_request: int | None = None,
+        brake_torque_front: float | None = None,
+        brake_torque_rear: float | None = None,
+        diff_lock: bool | None = None,
+    ) -> None:
+        """Set actuator inputs (SI: A, rad/s, N m). Omitted fields keep their value.
+
+        All fields are checked before any is applied.
+        """
+        p = self.p
+        new = self.u.copy()
+        if pump_current_a is not None:
+            new[L.U_IA] = _in_range("pump_current_a", pump_current_a, 0.0, p[L.P_A_EDC_IMAX])
+        if pump_current_b is not None:
+            new[L.U_IB] = _in_range("pump_current_b", pump_current_b, 0.0, p[L.P_A_EDC_IMAX])
+        if motor_current is not None:
+            new[L.U_IM] = _in_range("motor_current", motor_current, 0.0, p[L.P_A_D8_IMAX])
+        if engine_speed_request is not None:
+            new[L.U_WREQ] = _in_range("engine_speed_request", engine_speed_request, 0.0,
+                                      1.2 * p[L.P_E_WMAX])
+        if gear_request is not None:
+            g = _finite("gear_request", gear_request)
+            if g not in (0.0, 1.0, 2.0):
+                raise ValueError(f"gear_request must be 0 (keep), 1 or 2, got {gear_request!r}")
+            new[L.U_GEAR_REQ] = g
+        if brake_torque_front is not None:
+            new[L.U_TBF] = _in_range("brake_torque_front", brake_torque_front, 0.0, p[L.P_W_TBMAX])
+        if brake_torque_rear is not None:
+            new[L.U_TBR] = _in_range("brake_torque_rear", brake_torque_rear, 0.0, p[L.P_W_TBMAX])
+        if diff_lock is not None:
+            new[L.U_DIFF_REQ] = 1.0 if bool(diff_lock) else 0.0
+        self.u[:] = new
+
+    def set_environment(
+        self,
+        slope: float | None = None,
+        surface: str | None = None,
+        rolling_resistance: float | None = None,
+        loading_force: float | None = None,
+        payload_mass: float | None = None,
+    ) -> None:
+        """Slope [rad], terrain name, f_r override (< 0: the terrain's), loading force [N],
+        payload [kg]. Omitted fields keep their value; all are checked before any applies."""
+        new = self.u.copy()
+        surf = self.surface
+        if slope is not None:
+            new[L.U_SLOPE] = _in_range("slope", slope, -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
+        if surface is not None:
+            t = terrain(str(surface))
+            surf = t.name
+            bk = t.burckhardt
+            new[L.U_C1], new[L.U_C2], new[L.U_C3] = bk.c1, bk.c2, bk.c3
+            new[L.U_FR] = t.rolling_resistance
+        if rolling_resistance is not None:
+            fr = _in_range("rolling_resistance", rolling_resistance, -1.0, 0.6)
+            new[L.U_FR] = fr if fr >= 0.0 else terrain(surf).rolling_resistance
+        if loading_force is not None:
+            new[L.U_FLOAD] = _in_range("loading_force", loading_force, 0.0, 2.0e5)
+        if payload_mass is not None:
+            new[L.U_PAYLOAD] = _in_range("payload_mass", payload_mass, 0.0, 5.0 * self.p[L.P_B_M])
+        self.u[:] = new
+        self.surface = surf
+
+    # ------------------------------------------------------------------ running
+    def step(self, n: int = 1) -> None:
+        """Advance n fixed steps."""
+        if n < 0:
+            raise ValueError("n must be >= 0")
+        run(self.x, self.u, self.p, self.y, int(n))
+        if not np.all(np.isfinite(self.x)):
+            raise FloatingPointError(f"non-finite plant state at t = {self.time:.3f} s")
+
+    def advance(self, duration: float) -> int:
+        """Advance by ``duration`` machine seconds in fixed steps; the fraction of a step
+        left over is carried to the next call, so repeated calls never drift. Returns the
+        number of steps taken."""
+        d = _in_range("duration", duration, 0.0, 1.0e6)
+        total = self._remainder + d
+        n = int(math.floor(total / self.dt + 1e-9))
+        self._remainder = total - n * self.dt
+        if n:
+            self.step(n)
+        return n
+
+    @property
+    def time(self) -> float:
+        return float(self.x[L.X_TIME])
+
+    @property
+    def stalled(self) -> bool:
+        return bool(self.x[L.X_STALLED] > 0.5)
+
+    # ------------------------------------------------------------------ outputs
+    def energy(self) -> dict[str, float]:
+        """Energy bookkeeping since reset [J] and the balance residual."""
+        x, y = self.x, self.y
+        e = {name: float(x[i]) for name, i in ENERGY_KEYS}
+        ke = float(kinetic_energy(x, self.p))
+        eh = float(hydraulic_energy(x, self.p))
+        e["kinetic_energy"] = ke
+        e["potential_energy"] = float(x[L.X_E_POT])
+        e["hydraulic_energy"] = eh
+        stored = ke + eh - float(x[L.X_E_KE0]) + e["potential_energy"]
+        e["balance_error"] = e["engine_work"] - sum(e[k] for k in LOSS_KEYS) - stored
+        del y
+        return e
+
+    def state(self) -> dict[str, Any]:
+        """The measured state with the field names of mwm_interfaces/MachineState (SI)."""
+        x, y, p = self.x, self.y, self.p
+        we = float(x[L.X_WE])
+        zp, zm = float(x[L.X_ZP]), float(x[L.X_ZM])
+        gear = int(round(x[L.X_GEAR]))
+        return {
+            "sim_time": float(x[L.X_TIME]),
+            "engine_speed": we,
+            "engine_speed_demand": float(y[L.Y_WDE]),
+            "engine_torque": float(y[L.Y_TID]),
+            "engine_load_torque": float(y[L.Y_TLOAD]),
+            "engine_power": float(y[L.Y_TID]) * we,
+            "fuel_rack": float(x[L.X_RACK]),
+            "fuel_rate": float(y[L.Y_FUEL_RATE]),
+            "fuel_used": float(x[L.X_FUEL]),
+            "specific_fuel_consumption": float(y[L.Y_BSFC]),
+            "engine_stalled": bool(x[L.X_STALLED] > 0.5),
+            "pump_displacement_ratio": zp,
+            "motor_displacement_ratio": zm,
+            "pump_displacement": zp * float(p[L.P_H_DP]),
+            "motor_displacement": zm * float(p[L.P_H_DM]),
+            "pressure_a": float(x[L.X_PA]),
+            "pressure_b": float(x[L.X_PB]),
+            "pump_flow": float(y[L.Y_QP]),
+            "motor_speed": float(x[L.X_WM]),
+            "motor_torque": float(y[L.Y_TM]),
+            "pump_torque": float(y[L.Y_TP]),
+            "relief_valve_open": bool(y[L.Y_RELIEF] > 0.5),
+            "pressure_override_active": bool(y[L.Y_PCOR] > 0.5),
+            "gear": gear,
+            "gear_target": int(round(x[L.X_GEAR_TGT])),
+            "diff_locked": bool(x[L.X_DIFF] > 0.5),
+            "gearbox_output_speed": float(y[L.Y_WGB]),
+            "gearbox_output_torque": float(y[L.Y_TGB]),
+            "front_axle_speed": float(x[L.X_WF]),
+            "rear_axle_speed": float(x[L.X_WR]),
+            "front_axle_torque": float(y[L.Y_TF]),
+            "rear_axle_torque": float(y[L.Y_TR]),
+            "front_slip": float(y[L.Y_SF]),
+            "rear_slip": float(y[L.Y_SR]),
+            "front_tractive_force": float(y[L.Y_FF]),
+            "rear_tractive_force": float(y[L.Y_FR]),
+            "front_normal_force": float(y[L.Y_ZF]),
+            "rear_normal_force": float(y[L.Y_ZR]),
+            "front_brake_torque": float(y[L.Y_BF]),
+            "rear_brake_torque": float(y[L.Y_BR]),
+            "position": float(x[L.X_POS]),
+            "distance": float(x[L.X_DIST]),
+            "velocity": float(x[L.X_V]),
+            "acceleration": float(x[L.X_ACC]),
+            "slope": float(self.u[L.U_SLOPE]),
+            "total_mass": float(p[L.P_B_M] + x[L.X_PAYLOAD]),
+            "payload_mass": float(x[L.X_PAYLOAD]),
+            "loading_force": float(self.u[L.U_FLOAD]),
+            "drag_force": float(y[L.Y_FAR]),
+            "energy": self.energy(),
+        }
