@@ -32,7 +32,14 @@ log() { printf '[setup.sh] %s\n' "$*" >&2; }
 die() { log "ERROR: $*"; exit 1; }
 sha() { sha256sum | cut -d' ' -f1; }
 t_start=$(date +%s.%N)
-elapsed() { awk -v a="$t_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }'; }
+elapsed() { awk -v a="$t_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }'; }
+
+# one set-up at a time per workspace (several shells or engineers may run it on the same tree)
+exec 9>"$WS/.setup.lock"
+if ! flock -n 9; then
+    log "another setup.sh is running on this workspace: waiting for it"
+    flock 9
+fi
 
 # ---------------------------------------------------------------------------------------------
 # 1. Mode
@@ -270,8 +277,10 @@ colcon_args+=(--cmake-args -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF)
 
 build_hash() {
     {
-        find src -type f ! -path '*/__pycache__/*' ! -name '*.pyc' ! -path '*.egg-info/*' \
-            ! -path '*/.pytest_cache/*' ! -path '*/.mypy_cache/*' ! -path '*/.ruff_cache/*' \
+        # package test/ folders are not installed: editing tests needs no rebuild
+        find src -type f ! -path 'src/*/test/*' ! -path '*/__pycache__/*' ! -name '*.pyc' \
+            ! -path '*.egg-info/*' ! -path '*/.pytest_cache/*' ! -path '*/.mypy_cache/*' \
+            ! -path '*/.ruff_cache/*' ! -path '*/.hypothesis/*' \
             -print0 | LC_ALL=C sort -z | xargs -0 -r sha256sum
         printf '%s\n' "mode=$mode" "venv=$VENV" "req=$req_hash" "${colcon_args[@]}"
         sha256sum "$WS/setup.sh" "$VENV/local_setup.sh"
