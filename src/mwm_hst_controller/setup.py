@@ -15,7 +15,7 @@ package_name = "mwm_hst_controller"
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [
-    # "hst_controller_node = mwm_hst_controller.controller_node:main",
+    "controller_node = mwm_hst_controller.controller_node:main",
 ]
 
 

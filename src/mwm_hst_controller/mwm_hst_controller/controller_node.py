@@ -1,0 +1,377 @@
+"""ROS 2 node shell around :class:`mwm_hst_controller.control.HstController`.
+
+Subscribes ``operator_input`` (mwm_interfaces/OperatorInput, reliable) and ``machine_state``
+(mwm_interfaces/MachineState, sensor-data QoS: best effort, matches any publisher); publishes
+``actuator_command`` (ActuatorCommand) every ``1/rate_hz`` s, ``controller_status``
+(ControllerStatus) and ``diagnostics`` (diagnostic_msgs/DiagnosticArray) at ``status_rate_hz``.
+All names are relative: ``--ros-args -r __ns:=/machine2`` moves everything.
+
+Parameters: every control characteristic is declared as a ROS parameter with its dotted name
+(``normal.n_ps_rpm``, ``brake.hold_torque``, ...).  Their defaults come from the YAML file named
+by the read-only parameter ``params_file`` (default: the installed
+``share/mwm_hst_controller/config/controller.yaml``); values given on the command line or with
+``--ros-args --params-file FILE`` override them (the ROS mechanism).  Changes at run time
+(``ros2 param set``) are validated as a whole parameter set and rejected with the reason when
+invalid.  ``use_sim_time`` is rclpy's: the node clock drives the timers, the state timeout and
+the shift timers.
+
+Safety: before the first MachineState and when none arrived for ``state_timeout_s``, the output
+is the safe state (pump solenoids off, D8 off, hold brakes, engine idle) and diagnostics report
+ERROR "plant state stale".  Operator inputs with NaN/inf or out-of-range values are rejected,
+counted (ControllerStatus.rejected_inputs, diagnostics) and the last good input is kept.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+from mwm_hst_controller.control import (
+    ControllerOutput,
+    HstController,
+    OperatorCommand,
+    PlantFeedback,
+    validate_operator,
+)
+from mwm_hst_controller.control.params import (
+    ControllerParams,
+    NodeParams,
+    default_params_path,
+    load_params_file,
+    node_params_from_flat,
+    node_params_to_flat,
+    param_docs,
+    params_from_flat,
+    params_to_flat,
+)
+from mwm_interfaces.msg import ActuatorCommand, ControllerStatus, MachineState, OperatorInput
+
+NODE_NAME = "controller_node"
+
+
+def operator_from_msg(msg: OperatorInput) -> OperatorCommand:
+    """OperatorInput -> OperatorCommand (no validation)."""
+    return OperatorCommand(
+        drive_mode=int(msg.drive_mode),
+        work_mode=bool(msg.work_mode),
+        direction=int(msg.direction),
+        accelerator_pedal=float(msg.accelerator_pedal),
+        joystick=float(msg.joystick),
+        brake_pedal=float(msg.brake_pedal),
+        gear_up=bool(msg.gear_up),
+        gear_down=bool(msg.gear_down),
+        diff_lock=bool(msg.diff_lock),
+    )
+
+
+def feedback_from_msg(msg: MachineState) -> PlantFeedback:
+    """MachineState -> PlantFeedback."""
+    return PlantFeedback(
+        engine_speed=float(msg.engine_speed),
+        velocity=float(msg.velocity),
+        gear=int(msg.gear),
+        engine_stalled=bool(msg.engine_stalled),
+        pump_ratio=float(msg.pump_displacement_ratio),
+        motor_ratio=float(msg.motor_displacement_ratio),
+    )
+
+
+class ControllerNode(Node):
+    """The HST controller node."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        docs = param_docs()
+
+        # 1. the parameter file that gives the defaults
+        self.declare_parameter(
+            "params_file",
+            str(default_params_path()),
+            ParameterDescriptor(
+                description="YAML (ros__parameters layout) giving the defaults of all parameters",
+                read_only=True,
+            ),
+        )
+        path = str(self.get_parameter("params_file").value)
+        base, base_node = self._load_file(path)
+
+        # 2. declare everything; command-line / --params-file overrides win over the file
+        # dynamic typing: an integer (1600) is accepted for a float parameter; the values are
+        # type- and range-checked by the parameter set itself
+        declared = {**node_params_to_flat(base_node), **params_to_flat(base)}
+        for key, value in declared.items():
+            desc = ParameterDescriptor(description=docs[key], dynamic_typing=True)
+            self.declare_parameter(key, value, desc)
+        self._control_flat: dict[str, Any] = {
+            k: self.get_parameter(k).value for k in params_to_flat(base)
+        }
+        self._node_flat: dict[str, Any] = {
+            k: self.get_parameter(k).value for k in node_params_to_flat(base_node)
+        }
+        params = params_from_flat(self._control_flat)  # ValueError -> main() reports and exits
+        self.node_params = node_params_from_flat(self._node_flat)
+        self._pending: tuple[ControllerParams, NodeParams] | None = None
+        self._pending_flat: tuple[dict[str, Any], dict[str, Any]] = ({}, {})
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._post_set_parameters)
+
+        # 3. controller and state
+        self.controller = HstController(params)
+        self._op = OperatorCommand()  # neutral until the first good OperatorInput
+        self._op_received = False
+        self._last_rejection = ""
+        self._state: MachineState | None = None
+        self._state_t: float | None = None
+        self._out: ControllerOutput = self.controller.safe_output(stale=True)
+        self._stale = True
+        self._invalid_state = False
+        self._ticks = 0
+        self._last_shift_event = ""
+
+        # 4. ROS interfaces (relative names)
+        self._pub_cmd = self.create_publisher(
+            ActuatorCommand, "actuator_command", QoSProfile(depth=10)
+        )
+        self._pub_status = self.create_publisher(
+            ControllerStatus, "controller_status", QoSProfile(depth=10)
+        )
+        self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", QoSProfile(depth=10))
+        self.create_subscription(
+            OperatorInput, "operator_input", self._on_operator, QoSProfile(depth=10)
+        )
+        self.create_subscription(
+            MachineState, "machine_state", self._on_state, qos_profile_sensor_data
+        )
+        self._timer = self.create_timer(1.0 / self.node_params.rate_hz, self._tick)
+        self._status_timer = self.create_timer(
+            1.0 / self.node_params.status_rate_hz, self._publish_status
+        )
+
+        lines = [f"  params_file: {path}"]
+        lines += [f"  {k}: {v}" for k, v in sorted(self._node_flat.items())]
+        lines += [f"  {k}: {v}" for k, v in sorted(self._control_flat.items())]
+        self.get_logger().info("parameters:\n" + "\n".join(lines))
+        self.get_logger().info(
+            f"controller_node ready: {self.get_fully_qualified_name()} at "
+            f"{self.node_params.rate_hz:g} Hz, state timeout {self.node_params.state_timeout_s:g} s"
+        )
+
+    # -- parameters ----------------------------------------------------------------------------
+
+    def _load_file(self, path: str) -> tuple[ControllerParams, NodeParams]:
+        last: ValueError | None = None
+        for name in dict.fromkeys([self.get_name(), NODE_NAME]):
+            try:
+                return load_params_file(path, name, allow_missing=True)
+            except ValueError as e:
+                if "section" not in str(e):
+                    raise ValueError(f"{path}: {e}") from e
+                last = e
+        raise ValueError(f"{path}: {last}")
+
+    def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        control = dict(self._control_flat)
+        node = dict(self._node_flat)
+        for p in changes:
+            if p.name in control:
+                control[p.name] = p.value
+            elif p.name in node:
+                node[p.name] = p.value
+        try:
+            new = params_from_flat(control)
+            new_node = node_params_from_flat(node)
+        except ValueError as e:
+            self.get_logger().warning(f"parameter change rejected: {e}")
+            return SetParametersResult(successful=False, reason=str(e))
+        self._pending = (new, new_node)
+        self._pending_flat = (control, node)
+        return SetParametersResult(successful=True)
+
+    def _post_set_parameters(self, changes: list[Parameter]) -> None:
+        if self._pending is None:
+            return
+        new, new_node = self._pending
+        self._control_flat, self._node_flat = self._pending_flat
+        self._pending = None
+        self.controller.set_params(new)
+        old = self.node_params
+        self.node_params = new_node
+        if new_node.rate_hz != old.rate_hz:
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / new_node.rate_hz, self._tick)
+        if new_node.status_rate_hz != old.status_rate_hz:
+            self.destroy_timer(self._status_timer)
+            self._status_timer = self.create_timer(
+                1.0 / new_node.status_rate_hz, self._publish_status
+            )
+        names = ", ".join(f"{p.name}={p.value}" for p in changes)
+        self.get_logger().info(f"parameters changed: {names}")
+
+    # -- inputs --------------------------------------------------------------------------------
+
+    def _now(self) -> float:
+        return float(self.get_clock().now().nanoseconds) * 1e-9
+
+    def _on_operator(self, msg: OperatorInput) -> None:
+        try:
+            op = operator_from_msg(msg)
+            validate_operator(op)
+        except (ValueError, TypeError, OverflowError) as e:
+            n = self.controller.note_rejected_input()
+            self._last_rejection = str(e)
+            self.get_logger().warning(
+                f"operator input rejected ({n} so far): {e}", throttle_duration_sec=1.0
+            )
+            return
+        self._op = op
+        self._op_received = True
+
+    def _on_state(self, msg: MachineState) -> None:
+        self._state = msg
+        self._state_t = self._now()
+
+    # -- control step --------------------------------------------------------------------------
+
+    def _tick(self) -> None:
+        t = self._now()
+        stale = (
+            self._state is None
+            or self._state_t is None
+            or t - self._state_t > self.node_params.state_timeout_s
+        )
+        self._invalid_state = False
+        if stale or self._state is None:
+            out = self.controller.safe_output(stale=True)
+        else:
+            try:
+                fb = feedback_from_msg(self._state)
+                out = self.controller.update(t, self._op, fb)
+                self._invalid_state = out.safe_state
+            except Exception as e:  # noqa: BLE001 - never crash the control loop
+                self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
+                out = self.controller.safe_output(stale=False)
+                self._invalid_state = True
+        self._stale = stale
+        self._out = out
+        if out.shift_event:
+            self._last_shift_event = out.shift_event
+            self.get_logger().info(f"gear: {out.shift_event} -> {out.gear_request}")
+        self._ticks += 1
+        msg = ActuatorCommand()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.pump_current_a = out.pump_current_a
+        msg.pump_current_b = out.pump_current_b
+        msg.motor_current = out.motor_current
+        msg.engine_speed_request = out.engine_speed_request
+        msg.gear_request = int(out.gear_request)
+        msg.brake_torque_front = out.brake_torque_front
+        msg.brake_torque_rear = out.brake_torque_rear
+        msg.diff_lock = bool(out.diff_lock)
+        self._pub_cmd.publish(msg)
+
+    # -- status and diagnostics ----------------------------------------------------------------
+
+    def _publish_status(self) -> None:
+        out = self._out
+        s = out.status
+        stamp = self.get_clock().now().to_msg()
+        msg = ControllerStatus()
+        msg.header.stamp = stamp
+        msg.drive_mode = int(s.drive_mode)
+        msg.direction = int(s.direction)
+        msg.engine_speed_demand = float(s.engine_speed_demand)
+        msg.pump_displacement_demand = float(s.pump_displacement_demand)
+        msg.motor_displacement_demand = float(s.motor_displacement_demand)
+        msg.gear_demand = int(s.gear_demand)
+        msg.hst_brake_fraction = float(s.hst_brake_fraction)
+        msg.pwm_frequency_pump = float(s.pwm_frequency_pump)
+        msg.pwm_frequency_motor = float(s.pwm_frequency_motor)
+        msg.duty_pump_a = float(s.duty_pump_a)
+        msg.duty_pump_b = float(s.duty_pump_b)
+        msg.duty_motor = float(s.duty_motor)
+        msg.supply_limited = bool(s.supply_limited)
+        msg.plant_state_stale = bool(self._stale)
+        msg.rejected_inputs = int(self.controller.rejected_inputs)
+        self._pub_status.publish(msg)
+
+        diag = DiagnosticStatus()
+        diag.name = f"{self.get_fully_qualified_name()}: HST controller"
+        diag.hardware_id = "mwm_hst_controller"
+        if self._stale:
+            diag.level = DiagnosticStatus.ERROR
+            diag.message = "plant state stale" + (
+                " (no MachineState received yet)" if self._state is None else ""
+            )
+        elif self._invalid_state:
+            diag.level = DiagnosticStatus.ERROR
+            diag.message = "plant state invalid (NaN/inf): safe output"
+        elif s.supply_limited:
+            diag.level = DiagnosticStatus.WARN
+            diag.message = "supply limited: a solenoid current cannot be reached"
+        elif out.direction_change_pending:
+            diag.level = DiagnosticStatus.WARN
+            diag.message = "direction change refused above the speed limit: destroking"
+        else:
+            diag.level = DiagnosticStatus.OK
+            diag.message = "ok"
+        values = {
+            "drive_mode": "optimal" if s.drive_mode == 1 else "normal",
+            "direction": str(s.direction),
+            "gear_demand": str(s.gear_demand),
+            "engine_speed_demand_rad_s": f"{s.engine_speed_demand:.2f}",
+            "pump_displacement_demand": f"{s.pump_displacement_demand:.3f}",
+            "motor_displacement_demand": f"{s.motor_displacement_demand:.3f}",
+            "pump_current_a_A": f"{out.pump_current_a:.3f}",
+            "pump_current_b_A": f"{out.pump_current_b:.3f}",
+            "motor_current_A": f"{out.motor_current:.3f}",
+            "brake_torque_front_Nm": f"{out.brake_torque_front:.0f}",
+            "brake_torque_rear_Nm": f"{out.brake_torque_rear:.0f}",
+            "hold_brake_active": str(out.hold_brake_active),
+            "direction_change_pending": str(out.direction_change_pending),
+            "supply_limited": str(s.supply_limited),
+            "plant_state_stale": str(self._stale),
+            "rejected_inputs": str(self.controller.rejected_inputs),
+            "last_rejection": self._last_rejection,
+            "operator_input_received": str(self._op_received),
+            "last_shift_event": self._last_shift_event,
+            "control_ticks": str(self._ticks),
+        }
+        diag.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = stamp
+        arr.status = [diag]
+        self._pub_diag.publish(arr)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point ``controller_node``."""
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode()
+    except (ValueError, OSError) as e:
+        print(f"controller_node: invalid parameters: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+
+__all__ = ["ControllerNode", "feedback_from_msg", "main", "operator_from_msg"]
