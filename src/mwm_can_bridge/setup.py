@@ -15,7 +15,7 @@ package_name = "mwm_can_bridge"
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [
-    # "can_bridge_node = mwm_can_bridge.bridge_node:main",
+    "can_bridge_node = mwm_can_bridge.can_bridge_node:main",
 ]
 
 
@@ -29,6 +29,8 @@ data_files = [
     (f"share/{package_name}", ["package.xml"]),
     (f"share/{package_name}/config", package_files("config/*.yaml")),
     (f"share/{package_name}/dbc", package_files("dbc/*.dbc")),
+    (f"share/{package_name}/examples", package_files("examples/*.py")),
+    (f"share/{package_name}/benchmarks", package_files("benchmarks/*.py")),
 ]
 
 setup(

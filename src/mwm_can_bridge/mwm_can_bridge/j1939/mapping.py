@@ -1,0 +1,375 @@
+"""The one place where SI values of the ROS messages become J1939 signal values and back.
+
+ROS side (REP 103, SI): rad/s, Pa, m/s, m^3/s, A, N m, ratios in [1].
+J1939 side (DBC units): rpm, kPa, km/h, L/h, L/min, mA, N m, %.
+
+==========================  =====================================  ===========================
+J1939 signal (message)      from / to                              conversion
+==========================  =====================================  ===========================
+EngineSpeed (EEC1)          MachineState.engine_speed              rpm = rad/s * 60/(2 pi)
+ActualEngPercentTorque      MachineState.engine_torque             % = 100 * T / T_ref
+DriversDemandEngPct., EDPT  MachineState.fuel_rack                 % = 100 * fuel_rack
+AccelPedalPos1 (EEC2)       OperatorInput.accelerator_pedal        % = 100 * pedal
+EngPercentLoadAtCurSpeed    MachineState.fuel_rack                 % = 100 * fuel_rack
+EngFuelRate (LFE1)          MachineState.fuel_rate                 L/h = m^3/s * 3.6e6
+EngInstantaneousFuelEcon.   velocity, fuel_rate                    km/L = km/h / (L/h)
+WheelBasedVehicleSpeed      MachineState.velocity                  km/h = |m/s| * 3.6
+BrakeSwitch (CCVS1)         front/rear_brake_torque                on if sum > 1 N m
+TransOutputShaftSpeed       gearbox_output_speed                   rpm = |rad/s| * 60/(2 pi)
+TransInputShaftSpeed        motor_speed                            rpm = |rad/s| * 60/(2 pi)
+TransSelected/CurrentGear   gear_target / gear                     gear number (0 = neutral)
+TransActualGearRatio        motor_speed / gearbox_output_speed     ratio (NA below 1 rad/s)
+LoopPressureA/B (HSTS1)     pressure_a / pressure_b                kPa = Pa / 1000
+Pump/MotorDisplacementRatio pump/motor_displacement_ratio          % = 100 * ratio
+MotorSpeed (HSTS2)          motor_speed                            rpm = rad/s * 60/(2 pi)
+DirectionalVehicleSpeed     velocity                               km/h = m/s * 3.6 (signed)
+PumpFlow (HSTS2)            pump_flow                              L/min = m^3/s * 60000
+EngRqedSpeed (TSC1)         ActuatorCommand.engine_speed_request   rad/s = rpm * 2 pi/60
+EdcCurrentA/B, D8 (HCMD1)   pump_current_a/b, motor_current        A = mA / 1000
+BrakeTorqueFront/RearRq     brake_torque_front/rear                N m (no conversion)
+TransRqedGear (TC1)         gear_request                           1, 2; 0 = keep
+DiffLockRq (HCMD2)          diff_lock                              00 off, 01 on
+==========================  =====================================  ===========================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, TypeVar
+
+from .codec import NA, DecodedMessage, Status, Value
+
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+M3S_TO_L_H = 3.6e6
+M3S_TO_L_MIN = 6.0e4
+MS_TO_KMH = 3.6
+PA_TO_KPA = 1.0e-3
+A_TO_MA = 1.0e3
+MA_TO_A = 1.0e-3
+RATIO_TO_PCT = 100.0
+
+BRAKE_SWITCH_THRESHOLD_NM = 1.0
+LOW_IDLE_PEDAL = 0.02
+MIN_FUEL_RATE_FOR_ECONOMY_L_H = 0.05
+MIN_OUTPUT_SPEED_FOR_RATIO = 1.0  # rad/s
+
+
+T = TypeVar("T")
+
+
+def _from_object(cls: type[T], obj: Any) -> T:
+    """Build dataclass ``cls`` from any object with attributes of the same names."""
+    kwargs = {f.name: getattr(obj, f.name) for f in fields(cls)}  # type: ignore[arg-type]
+    return cls(**kwargs)
+
+
+@dataclass
+class PlantState:
+    """The MachineState fields the bridge transmits (SI units)."""
+
+    engine_speed: float = 0.0
+    engine_torque: float = 0.0
+    fuel_rack: float = 0.0
+    fuel_rate: float = 0.0
+    engine_stalled: bool = False
+    pump_displacement_ratio: float = 0.0
+    motor_displacement_ratio: float = 0.0
+    pressure_a: float = 0.0
+    pressure_b: float = 0.0
+    pump_flow: float = 0.0
+    motor_speed: float = 0.0
+    relief_valve_open: bool = False
+    pressure_override_active: bool = False
+    gear: int = 0
+    gear_target: int = 0
+    diff_locked: bool = False
+    gearbox_output_speed: float = 0.0
+    front_brake_torque: float = 0.0
+    rear_brake_torque: float = 0.0
+    velocity: float = 0.0
+
+    @classmethod
+    def from_msg(cls, msg: Any) -> PlantState:
+        """From a mwm_interfaces/MachineState (or anything with the same attributes)."""
+        return _from_object(cls, msg)
+
+
+@dataclass
+class OperatorState:
+    """The OperatorInput fields the bridge forwards."""
+
+    drive_mode: int = 0
+    work_mode: bool = False
+    direction: int = 0
+    accelerator_pedal: float = 0.0
+    joystick: float = 0.0
+    brake_pedal: float = 0.0
+    gear_up: bool = False
+    gear_down: bool = False
+    diff_lock: bool = False
+
+    @classmethod
+    def from_msg(cls, msg: Any) -> OperatorState:
+        return _from_object(cls, msg)
+
+
+@dataclass
+class Command:
+    """ActuatorCommand fields (SI units)."""
+
+    pump_current_a: float = 0.0
+    pump_current_b: float = 0.0
+    motor_current: float = 0.0
+    engine_speed_request: float = 0.0
+    gear_request: int = 0
+    brake_torque_front: float = 0.0
+    brake_torque_rear: float = 0.0
+    diff_lock: bool = False
+
+    @classmethod
+    def from_msg(cls, msg: Any) -> Command:
+        return _from_object(cls, msg)
+
+    def apply_to(self, msg: Any) -> Any:
+        """Copy the fields onto a mwm_interfaces/ActuatorCommand (returns it)."""
+        for f in fields(self):
+            setattr(msg, f.name, getattr(self, f.name))
+        return msg
+
+
+def state2(flag: bool | None) -> Value:
+    """J1939 2-bit state: 00 off, 01 on, 11 not available."""
+    if flag is None:
+        return NA
+    return 1 if flag else 0
+
+
+def rpm(rad_s: float) -> float:
+    return rad_s * RAD_S_TO_RPM
+
+
+@dataclass
+class EngineContext:
+    """Values the engine messages need besides the plant state."""
+
+    reference_torque: float = 345.0
+    engine_address: int = 0x00
+    transmission_address: int = 0x03
+    speed_controller: int | None = None  # SA of the TSC1 sender while overriding
+    gear_controller: int | None = None  # SA of the TC1 sender while its request is current
+
+
+def plant_signals(
+    p: PlantState | None, op: OperatorState | None, ctx: EngineContext
+) -> dict[str, dict[str, Value]]:
+    """Signal values of every periodic message built from the plant (and operator) state.
+
+    ``p`` None (no MachineState yet or stale) gives all-not-available messages, so the ECU
+    still sees the emulated ECUs alive but no data.
+    """
+    out: dict[str, dict[str, Value]] = {}
+    pedal: Value = NA if op is None else RATIO_TO_PCT * op.accelerator_pedal
+    if p is None:
+        for name in ("EEC1", "EEC2", "LFE1", "CCVS1", "ETC1", "ETC2", "HSTS1", "HSTS2"):
+            out[name] = {}
+        out["EEC2"] = {"AccelPedalPos1": pedal}
+        return out
+    fuel_pct = RATIO_TO_PCT * p.fuel_rack
+    out["EEC1"] = {
+        "EngineSpeed": rpm(p.engine_speed),
+        "ActualEngPercentTorque": RATIO_TO_PCT * p.engine_torque / ctx.reference_torque,
+        "DriversDemandEngPercentTorque": fuel_pct,
+        "EngineDemandPercentTorque": fuel_pct,
+        "SrcAddrOfControllingDevForEngCtrl": (
+            ctx.engine_address if ctx.speed_controller is None else ctx.speed_controller
+        ),
+    }
+    out["EEC2"] = {
+        "AccelPedalPos1": pedal,
+        "AccelPedal1LowIdleSwitch": (
+            NA if op is None else state2(op.accelerator_pedal <= LOW_IDLE_PEDAL)
+        ),
+        "EngPercentLoadAtCurrentSpeed": fuel_pct,
+    }
+    fuel_l_h = p.fuel_rate * M3S_TO_L_H
+    speed_kmh = abs(p.velocity) * MS_TO_KMH
+    out["LFE1"] = {
+        "EngFuelRate": fuel_l_h,
+        "EngInstantaneousFuelEconomy": (
+            speed_kmh / fuel_l_h if fuel_l_h >= MIN_FUEL_RATE_FOR_ECONOMY_L_H else NA
+        ),
+    }
+    out["CCVS1"] = {
+        "WheelBasedVehicleSpeed": speed_kmh,
+        "BrakeSwitch": state2(
+            p.front_brake_torque + p.rear_brake_torque > BRAKE_SWITCH_THRESHOLD_NM
+        ),
+    }
+    shifting = p.gear == 0 or p.gear != p.gear_target
+    out["ETC1"] = {
+        "TransDrivelineEngaged": state2(p.gear != 0),
+        "TransShiftInProcess": state2(shifting),
+        "TransOutputShaftSpeed": rpm(abs(p.gearbox_output_speed)),
+        "TransInputShaftSpeed": rpm(abs(p.motor_speed)),
+        "SrcAddrOfControllingDevForTransCtrl": (
+            ctx.transmission_address if ctx.gear_controller is None else ctx.gear_controller
+        ),
+    }
+    ratio: Value = NA
+    if abs(p.gearbox_output_speed) >= MIN_OUTPUT_SPEED_FOR_RATIO:
+        ratio = abs(p.motor_speed / p.gearbox_output_speed)
+    out["ETC2"] = {
+        "TransSelectedGear": float(p.gear_target),
+        "TransCurrentGear": float(p.gear),
+        "TransActualGearRatio": ratio,
+    }
+    out["HSTS1"] = {
+        "LoopPressureA": p.pressure_a * PA_TO_KPA,
+        "LoopPressureB": p.pressure_b * PA_TO_KPA,
+        "PumpDisplacementRatio": RATIO_TO_PCT * p.pump_displacement_ratio,
+        "MotorDisplacementRatio": RATIO_TO_PCT * p.motor_displacement_ratio,
+    }
+    out["HSTS2"] = {
+        "MotorSpeed": rpm(p.motor_speed),
+        "DirectionalVehicleSpeed": p.velocity * MS_TO_KMH,
+        "PumpFlow": p.pump_flow * M3S_TO_L_MIN,
+        "ReliefValveOpen": state2(p.relief_valve_open),
+        "PressureOverrideActive": state2(p.pressure_override_active),
+        "DiffLocked": state2(p.diff_locked),
+        "EngineStalled": state2(p.engine_stalled),
+    }
+    return out
+
+
+def operator_signals(op: OperatorState) -> dict[str, Value]:
+    """OPI1 signal values."""
+    direction: Value = {-1: 2, 0: 0, 1: 1}.get(int(op.direction), NA)
+    return {
+        "AcceleratorPedalPos": RATIO_TO_PCT * op.accelerator_pedal,
+        "BrakePedalPos": RATIO_TO_PCT * op.brake_pedal,
+        "JoystickPos": RATIO_TO_PCT * op.joystick,
+        "DriveMode": int(op.drive_mode) if op.drive_mode in (0, 1) else NA,
+        "WorkMode": state2(op.work_mode),
+        "GearUpSwitch": state2(op.gear_up),
+        "GearDownSwitch": state2(op.gear_down),
+        "DiffLockSwitch": state2(op.diff_lock),
+        "TravelDirection": direction,
+    }
+
+
+def operator_from_signals(d: DecodedMessage) -> OperatorState:
+    """OPI1 back to an OperatorState (not-available fields become the defaults)."""
+
+    def pct(sig: str) -> float:
+        v = d.value(sig)
+        return 0.0 if v is None else v / RATIO_TO_PCT
+
+    def flag(sig: str) -> bool:
+        return d.value(sig) == 1
+
+    direction = {0: 0, 1: 1, 2: -1}.get(int(d.value("TravelDirection") or 0), 0)
+    return OperatorState(
+        drive_mode=int(d.value("DriveMode") or 0),
+        work_mode=flag("WorkMode"),
+        direction=direction,
+        accelerator_pedal=pct("AcceleratorPedalPos"),
+        joystick=pct("JoystickPos"),
+        brake_pedal=pct("BrakePedalPos"),
+        gear_up=flag("GearUpSwitch"),
+        gear_down=flag("GearDownSwitch"),
+        diff_lock=flag("DiffLockSwitch"),
+    )
+
+
+# --- commands (ECU -> bridge, and bridge -> bus in mirror mode) -------------------------
+
+TSC1_NO_OVERRIDE = 0
+TSC1_SPEED_CONTROL = 1
+
+
+def command_signals(cmd: Command) -> dict[str, dict[str, Value]]:
+    """Signal values of TSC1, HCMD1, TC1 and HCMD2 for a command (mirror mode)."""
+    return {
+        "TSC1": {
+            "EngOverrideCtrlMode": TSC1_SPEED_CONTROL,
+            "EngRqedSpeed_SpeedLimit": rpm(cmd.engine_speed_request),
+        },
+        "HCMD1": {
+            "EdcCurrentA": cmd.pump_current_a * A_TO_MA,
+            "EdcCurrentB": cmd.pump_current_b * A_TO_MA,
+            "D8Current": cmd.motor_current * A_TO_MA,
+        },
+        "TC1": {"TransRqedGear": float(cmd.gear_request) if cmd.gear_request in (1, 2) else NA},
+        "HCMD2": {
+            "BrakeTorqueFrontRq": cmd.brake_torque_front,
+            "BrakeTorqueRearRq": cmd.brake_torque_rear,
+            "DiffLockRq": state2(cmd.diff_lock),
+        },
+    }
+
+
+@dataclass(frozen=True)
+class CurrentsResult:
+    """Decoded HCMD1: currents in A, or ``reject`` reason (frame ignored)."""
+
+    pump_current_a: float = 0.0
+    pump_current_b: float = 0.0
+    motor_current: float = 0.0
+    reject: str | None = None
+    substituted: int = 0  # channels that were NA/error and set to 0 A
+
+
+def currents_from_signals(d: DecodedMessage) -> CurrentsResult:
+    """HCMD1 -> currents. Out of range (EDC > 920 mA, D8 > 750 mA) rejects the frame;
+    not available / error / indicator of a channel commands 0 A on that channel."""
+    out: list[float] = []
+    subst = 0
+    for sig in ("EdcCurrentA", "EdcCurrentB", "D8Current"):
+        st = d.status[sig]
+        if st is Status.OUT_OF_RANGE:
+            return CurrentsResult(reject="out_of_range")
+        v = d.value(sig)
+        if v is None:
+            subst += 1
+            v = 0.0
+        out.append(v * MA_TO_A)
+    return CurrentsResult(out[0], out[1], out[2], None, subst)
+
+
+def speed_request_from_tsc1(d: DecodedMessage) -> tuple[float | None, str | None]:
+    """TSC1 -> (engine speed request in rad/s or None for "no override", problem or None)."""
+    mode = d.value("EngOverrideCtrlMode")
+    if mode == TSC1_NO_OVERRIDE:
+        return None, None
+    if mode != TSC1_SPEED_CONTROL:
+        return None, "unsupported_mode"
+    speed = d.value("EngRqedSpeed_SpeedLimit")
+    if speed is None:
+        return None, "speed_not_available"
+    return speed * RPM_TO_RAD_S, None
+
+
+def gear_from_tc1(d: DecodedMessage) -> tuple[int, str | None]:
+    """TC1 -> (gear_request 1/2 or 0 = keep, problem or None)."""
+    st = d.status["TransRqedGear"]
+    if st is Status.NOT_AVAILABLE:
+        return 0, None
+    v = d.value("TransRqedGear")
+    if v in (1.0, 2.0):
+        return int(v or 0), None
+    return 0, "unsupported_gear"
+
+
+def brakes_from_hcmd2(d: DecodedMessage, diff_lock_before: bool) -> tuple[float, float, bool]:
+    """HCMD2 -> (front N m, rear N m, diff lock). NA/error brake torque = 0 N m;
+    diff lock 11 keeps the last request, 10 (error) disengages."""
+    front = d.value("BrakeTorqueFrontRq") or 0.0
+    rear = d.value("BrakeTorqueRearRq") or 0.0
+    st = d.status["DiffLockRq"]
+    if st is Status.NOT_AVAILABLE:
+        lock = diff_lock_before
+    else:
+        lock = d.value("DiffLockRq") == 1
+    return front, rear, lock

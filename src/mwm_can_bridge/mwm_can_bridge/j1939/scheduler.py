@@ -1,0 +1,52 @@
+"""Periodic transmit scheduler: one entry per (message, source node) with its own period."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class TxEntry:
+    """A periodic message. ``key`` identifies it (e.g. "EEC1"); ``node`` is the sending CA."""
+
+    key: str
+    node: str
+    period: float
+    next_due: float = 0.0
+    sent: int = 0
+    late: int = 0  # times the schedule had fallen behind by more than one period
+
+
+class TxScheduler:
+    """Tells which periodic messages are due. Entries start spread over 1 ms steps so that
+    messages with the same period do not all leave in one burst."""
+
+    def __init__(self, stagger: float = 0.001) -> None:
+        self.entries: dict[str, TxEntry] = {}
+        self._stagger = stagger
+
+    def add(self, key: str, node: str, period: float) -> None:
+        if period <= 0:
+            raise ValueError(f"{key}: period must be > 0 (got {period})")
+        self.entries[key] = TxEntry(key, node, period)
+
+    def start(self, now: float) -> None:
+        for i, e in enumerate(self.entries.values()):
+            e.next_due = now + i * self._stagger
+
+    def due(self, now: float) -> list[TxEntry]:
+        """Entries due at ``now``; their next due time advances by one period."""
+        out = []
+        for e in self.entries.values():
+            if e.next_due <= now:
+                out.append(e)
+                e.next_due += e.period
+                if e.next_due <= now:  # fell behind: resynchronise instead of bursting
+                    e.late += 1
+                    e.next_due = now + e.period
+        return out
+
+    def next_due(self) -> float | None:
+        if not self.entries:
+            return None
+        return min(e.next_due for e in self.entries.values())
