@@ -39,7 +39,7 @@ plant_node:
       charge_pump_efficiency: 0.8  # charge pump total efficiency [est]; range 0.1..1
       check_valve_conductance_lpm_bar: 50.0  # charge check valve conductance [est]; range 1..1000
       relief_pressure_bar: 420.0  # high-pressure relief setting, differential [cat]; range 100..500
-      relief_conductance_lpm_bar: 10.0  # relief conductance above cracking [est]; range 0.5..200
+      relief_conductance_lpm_bar: 30.0  # relief conductance above cracking [est]; range 0.5..200
       rated_pressure_bar: 300.0  # rating point pressure of the efficiencies below [est]; range 50..500
       rated_speed_rpm: 2000.0  # rating point speed of the efficiencies below [est]; range 500..5000
       pump_volumetric_efficiency: 0.97  # pump eta_v at the rating point (eq. 4.12) [est]; range 0.7..1

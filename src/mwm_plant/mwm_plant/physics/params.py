@@ -87,7 +87,7 @@ SCHEMA: tuple[Spec, ...] = (
     _s("hst.charge_pump_efficiency", 0.8, 0.1, 1.0, 1.0, "charge pump total efficiency [est]"),
     _s("hst.check_valve_conductance_lpm_bar", 50.0, 1.0, 1000.0, LPM_BAR, "charge check valve conductance [est]"),
     _s("hst.relief_pressure_bar", 420.0, 100.0, 500.0, BAR, "high-pressure relief setting, differential [cat]"),
-    _s("hst.relief_conductance_lpm_bar", 10.0, 0.5, 200.0, LPM_BAR, "relief conductance above cracking [est]"),
+    _s("hst.relief_conductance_lpm_bar", 30.0, 0.5, 200.0, LPM_BAR, "relief conductance above cracking [est]"),
     _s("hst.rated_pressure_bar", 300.0, 50.0, 500.0, BAR, "rating point pressure of the efficiencies below [est]"),
     _s("hst.rated_speed_rpm", 2000.0, 500.0, 5000.0, RPM, "rating point speed of the efficiencies below [est]"),
     _s("hst.pump_volumetric_efficiency", 0.97, 0.7, 1.0, 1.0, "pump eta_v at the rating point (eq. 4.12) [est]"),
