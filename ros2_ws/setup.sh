@@ -75,8 +75,12 @@ pick_python() {
         return
     fi
     if [ "$mode" = system ]; then
-        # the interpreter the system ROS was built for
-        if [ -x /usr/bin/python3 ]; then echo /usr/bin/python3; else command -v python3; fi
+        # the interpreter the system ROS was built for: Debian/Ubuntu's for /opt/ros/jazzy,
+        # else (a ROS sourced from elsewhere, e.g. conda) the python3 on PATH
+        case "${AMENT_PREFIX_PATH:-}" in
+        */opt/ros/jazzy*) if [ -x /usr/bin/python3 ]; then echo /usr/bin/python3; return; fi ;;
+        esac
+        command -v python3
         return
     fi
     local c
@@ -296,11 +300,15 @@ if [ "$FORCE" = 1 ] || [ ! -f "$INSTALL/setup.bash" ] || [ ! -f "$build_stamp" ]
     . "$VENV/local_setup.sh"
     set -u
     rm -f "$build_stamp"
+    # colcon runs on the venv's interpreter (in system mode colcon may come from the system), so
+    # the console scripts it installs start the venv's python
+    "$VPY" -c 'import colcon_core' 2>/dev/null || die "colcon is not installed (colcon-common-extensions)"
     log "colcon ${colcon_args[*]}"
     # byte-compile the installed Python (this machine exports PYTHONDONTWRITEBYTECODE=1)
     env -u PYTHONDONTWRITEBYTECODE COLCON_LOG_PATH="$WS/log" \
         COLCON_EXTENSION_BLOCKLIST="colcon_core.event_handler.desktop_notification" \
-        "$VENV/bin/colcon" "${colcon_args[@]}" </dev/null
+        "$VPY" -c 'import sys; from colcon_core.command import main; sys.exit(main())' \
+        "${colcon_args[@]}" </dev/null
     echo "$b_hash" >"$build_stamp"
     log "colcon build done in $(($(date +%s) - t_build)) s"
 else
