@@ -158,7 +158,7 @@ class AddressClaimer:
     # -- queries -------------------------------------------------------------------------
     def can_transmit(self, now: float) -> bool:
         """Normal traffic allowed: claimed and 250 ms passed since the claim."""
-        if self.state is ClaimState.CLAIMING and now - self.claim_time >= CLAIM_WAIT_S:
+        if self.state is ClaimState.CLAIMING and now - self.claim_time >= CLAIM_WAIT_S - 1e-9:
             self.state = ClaimState.CLAIMED
         return self.state is ClaimState.CLAIMED
 

@@ -54,6 +54,20 @@ def _errno_of(exc: BaseException) -> int | None:
     return code if isinstance(code, int) else None
 
 
+def _quiet_shutdown(bus: can.BusABC) -> None:
+    """Shut a (possibly broken) bus down; never raises, and keeps python-can's ``__del__``
+    from trying again."""
+    try:
+        bus.shutdown()
+    except Exception:  # shutting down a broken bus may fail as well
+        pass
+    finally:
+        try:
+            bus._is_shutdown = True
+        except AttributeError:
+            pass
+
+
 class ResilientBus:
     """Thread-safe wrapper: one thread receives (and reconnects), any thread sends."""
 
@@ -137,19 +151,13 @@ class ResilientBus:
             self.last_error = f"bus lost: {exc!r}"
             self._next_attempt = self._clock() + self._backoff
         LOG.warning("CAN bus lost (%s); reconnecting", exc)
-        try:
-            bus.shutdown()
-        except Exception:  # shutting down a broken bus may fail as well
-            pass
+        _quiet_shutdown(bus)
 
     def shutdown(self) -> None:
         with self._lock:
             bus, self._bus = self._bus, None
         if bus is not None:
-            try:
-                bus.shutdown()
-            except Exception:
-                pass
+            _quiet_shutdown(bus)
 
     # -- traffic ---------------------------------------------------------------------
     def send(self, msg: can.Message) -> bool:
