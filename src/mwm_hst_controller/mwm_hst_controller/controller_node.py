@@ -117,6 +117,7 @@ class ControllerNode(Node):
             k: self.get_parameter(k).value for k in node_params_to_flat(base_node)
         }
         params = params_from_flat(self._control_flat)  # ValueError -> main() reports and exits
+        self._warn_unknown_overrides(set(declared) | {"params_file", "use_sim_time"})
         self.node_params = node_params_from_flat(self._node_flat)
         self._pending: tuple[ControllerParams, NodeParams] | None = None
         self._pending_flat: tuple[dict[str, Any], dict[str, Any]] = ({}, {})
@@ -176,6 +177,17 @@ class ControllerNode(Node):
                     raise ValueError(f"{path}: {e}") from e
                 last = e
         raise ValueError(f"{path}: {last}")
+
+    def _warn_unknown_overrides(self, known: set[str]) -> None:
+        """A typo in a --params-file / -p key would be ignored silently by rclpy: say so."""
+        overrides = getattr(self, "_parameter_overrides", {})
+        unknown = sorted(
+            k for k in overrides if k not in known and not k.startswith("qos_overrides.")
+        )
+        if unknown:
+            self.get_logger().warning(
+                "parameter overrides that this node does not have (ignored): " + ", ".join(unknown)
+            )
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
         control = dict(self._control_flat)
