@@ -154,7 +154,7 @@ class CanBridgeNode(Node):
             ("forward_operator_input", True, "subscribe operator_input: EEC2 pedal, OPI1"),
             ("tx_retries", 2, "retries of a frame when the transmit queue is full (ENOBUFS)"),
             ("reconnect_backoff_max", 5.0, "s, maximum wait between reconnect attempts"),
-            ("poll_period_ms", 1.0, "ms, period of the transmit/timeout timer thread"),
+            ("poll_period_ms", 0.5, "ms, minimum sleep of the transmit/timeout timer thread"),
             ("diagnostics_period", 1.0, "s between diagnostics messages"),
         ]
         for k, v in default_tx_periods().items():

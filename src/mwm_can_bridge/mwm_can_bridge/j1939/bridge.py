@@ -445,12 +445,14 @@ class J1939Bridge:
             op = None
         return mapping.plant_signals(plant, op, self._plant_ctx(now))[name]
 
-    def poll(self, now: float) -> None:
-        """Run timers: pending claims, due periodic messages, command timeouts."""
+    def poll(self, now: float) -> float:
+        """Run timers: pending claims, due periodic messages, command timeouts. Returns the
+        time of the next thing to do (a caller may sleep until then; new frames or inputs never
+        need an earlier poll)."""
         outputs: list[Command] = []
         with self._lock:
             if not self.started:
-                return
+                return now + 0.010
             self._flush_claims(now)
             for entry in self.scheduler.due(now):
                 name = entry.key
@@ -476,8 +478,27 @@ class J1939Bridge:
                 ):
                     self._last_safe_publish = now
                     outputs.append(self._command(now))
+            wake = self._next_wake(now)
         for cmd in outputs:
             self._publish(cmd)
+        return wake
+
+    def _next_wake(self, now: float) -> float:
+        times = [now + 0.010]
+        nd = self.scheduler.next_due()
+        if nd is not None:
+            times.append(nd)
+        times.extend(a.at for a in self._pending_claims)
+        for c in self.claimers.values():
+            if c.state is ClaimState.CLAIMING:
+                times.append(c.claim_time + 0.25)
+        if self.cfg.mode is Mode.ECU:
+            for name, r in self.rxcmd.items():
+                if not r.timed_out and r.last is not None:
+                    times.append(r.last + self.cfg.timeout(name) + 1e-4)
+            if self.rxcmd["HCMD1"].timed_out:
+                times.append(self._last_safe_publish + self.cfg.rx_periods["HCMD1"])
+        return min(times)
 
     # -- diagnostics -------------------------------------------------------------------
     def claim_states(self) -> dict[str, ClaimState]:

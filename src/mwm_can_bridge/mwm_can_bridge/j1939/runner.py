@@ -2,8 +2,9 @@
 
 * receive thread: blocking ``recv`` (0.05 s timeout) -> ``bridge.handle_frame``; it also does the
   reconnects of the bus;
-* timer thread: ``bridge.poll`` every ``poll_period`` s (default 1 ms), which runs the transmit
-  schedule, the address claim timers and the command timeouts.
+* timer thread: ``bridge.poll``, which runs the transmit schedule, the address claim timers and
+  the command timeouts and tells when it next has something to do; the thread sleeps until then
+  (at least ``poll_period``, default 0.5 ms, at most 10 ms).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ class BridgeRunner:
         self,
         bridge: J1939Bridge,
         bus: ResilientBus,
-        poll_period: float = 0.001,
+        poll_period: float = 0.0005,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.bridge = bridge
@@ -64,15 +65,13 @@ class BridgeRunner:
                 time.sleep(0.01)
 
     def _timer_loop(self) -> None:
-        next_t = self.clock()
         while not self._stop.is_set():
+            now = self.clock()
             try:
-                self.bridge.poll(self.clock())
+                wake = self.bridge.poll(now)
             except Exception:
                 LOG.exception("poll error")
-            next_t += self.poll_period
-            delay = next_t - self.clock()
-            if delay > 0:
-                self._stop.wait(delay)
-            else:
-                next_t = self.clock()
+                wake = now + 0.01
+            # sleep until the next due time, but at least poll_period and at most 10 ms
+            delay = min(max(wake - self.clock(), self.poll_period), 0.010)
+            self._stop.wait(delay)
