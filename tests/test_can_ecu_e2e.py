@@ -102,6 +102,7 @@ def test_ecu_drives_the_machine_over_can(workspace: Workspace, procs: ProcessGro
     after = [(t - t_exit, r) for t, r in pump if t > t_exit]
     neutral = [dt for dt, r in after if r is not None and abs(r) < 2.0]
     assert neutral, after[-5:]
+    print(f"pump neutral {neutral[0]:.3f} s after the ECU exited")
     # 30 ms command timeout + swashplate return of the EDC model + bus/ROS latency
     assert neutral[0] < 1.5, after[:20]
     assert all(abs(r) < 2.0 for dt, r in after if dt > neutral[0] + 0.2 and r is not None)
