@@ -15,7 +15,8 @@ package_name = "mwm_plant"
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [
-    # "plant_node = mwm_plant.plant_node:main",
+    "plant_node = mwm_plant.plant_node:main",
+    "mwm-hst-design = mwm_plant.physics.design:main",
 ]
 
 

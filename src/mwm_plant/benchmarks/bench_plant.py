@@ -30,8 +30,15 @@ def drive_cycle(pl: Plant, seconds: float) -> float:
     """A 300 s cycle of kick-downs, secondary regulation, shifts, braking and reversal."""
     t0 = time.perf_counter()
     phases = [
-        dict(pump_current_a=0.82, pump_current_b=0.0, engine_speed_request=2400 * RPM,
-             motor_current=0.0, gear_request=1, brake_torque_front=0.0, brake_torque_rear=0.0),
+        dict(
+            pump_current_a=0.82,
+            pump_current_b=0.0,
+            engine_speed_request=2400 * RPM,
+            motor_current=0.0,
+            gear_request=1,
+            brake_torque_front=0.0,
+            brake_torque_rear=0.0,
+        ),
         dict(motor_current=0.594),
         dict(gear_request=2),
         dict(pump_current_a=0.45, motor_current=0.0),
@@ -61,8 +68,10 @@ def main() -> None:
     pl = Plant(params)
     wall = drive_cycle(pl, a.seconds)
     steps = round(a.seconds / pl.dt)
-    print(f"single machine: {a.seconds:.0f} s machine time, {steps} steps of {pl.dt * 1e3:.1f} ms "
-          f"in {wall:.3f} s wall")
+    print(
+        f"single machine: {a.seconds:.0f} s machine time, {steps} steps of {pl.dt * 1e3:.1f} ms "
+        f"in {wall:.3f} s wall"
+    )
     print(f"  cost per step       {wall / steps * 1e6:.3f} us")
     print(f"  real-time factor    {a.seconds / wall:.0f} x (target >= 100 x)")
 
@@ -77,8 +86,10 @@ def main() -> None:
     for _ in range(n):
         pl.state()
     t2 = time.perf_counter()
-    print(f"  plant node tick: advance(0.01) {((t1 - t0) / n) * 1e6:.1f} us, "
-          f"state() {((t2 - t1) / n) * 1e6:.1f} us (of a 10 ms period)")
+    print(
+        f"  plant node tick: advance(0.01) {((t1 - t0) / n) * 1e6:.1f} us, "
+        f"state() {((t2 - t1) / n) * 1e6:.1f} us (of a 10 ms period)"
+    )
 
     # batch: parameter variants (mass and PCOR setting vary), all driving
     nb = a.batch

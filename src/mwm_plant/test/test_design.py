@@ -11,11 +11,24 @@ import pytest
 from mwm_plant.physics.design import DesignInput, design, main, select_units
 
 BASE = DesignInput(
-    mass_kg=7000.0, wheel_radius_m=0.5, engine_power_w=75e3, engine_speed_rpm=2400.0,
-    grade_pct=30.0, rolling_resistance=0.05, adhesion=0.6, v_max_kmh=40.0,
-    v_max_first_kmh=40.0 / 3.5, gears=2, eta_gearbox=0.81, eta_hst=0.85,
-    motor_displacement_cc=110.0, delta_p_bar=420.0, eta_mh_motor=0.95, eta_v_pump=0.97,
-    motor_ratio_range=2.5, second_gear_ratio=20.0,
+    mass_kg=7000.0,
+    wheel_radius_m=0.5,
+    engine_power_w=75e3,
+    engine_speed_rpm=2400.0,
+    grade_pct=30.0,
+    rolling_resistance=0.05,
+    adhesion=0.6,
+    v_max_kmh=40.0,
+    v_max_first_kmh=40.0 / 3.5,
+    gears=2,
+    eta_gearbox=0.81,
+    eta_hst=0.85,
+    motor_displacement_cc=110.0,
+    delta_p_bar=420.0,
+    eta_mh_motor=0.95,
+    eta_v_pump=0.97,
+    motor_ratio_range=2.5,
+    second_gear_ratio=20.0,
 )
 
 

@@ -26,11 +26,17 @@ def test_energy_balance_closes_within_half_percent() -> None:
         (dict(gear_request=2), {}, 6.0),
         (dict(pump_current_a=0.5, motor_current=0.0), {}, 4.0),  # HST braking
         (dict(pump_current_a=0.0, brake_torque_front=6000.0, brake_torque_rear=6000.0), {}, 6.0),
-        (dict(brake_torque_front=0.0, brake_torque_rear=0.0, gear_request=1, diff_lock=True),
-         dict(slope=math.atan(0.12), payload_mass=500.0), 1.0),
+        (
+            dict(brake_torque_front=0.0, brake_torque_rear=0.0, gear_request=1, diff_lock=True),
+            dict(slope=math.atan(0.12), payload_mass=500.0),
+            1.0,
+        ),
         (dict(pump_current_a=0.75, engine_speed_request=2000 * RPM), {}, 10.0),
-        (dict(pump_current_a=0.0, pump_current_b=0.75, diff_lock=False),
-         dict(slope=-math.atan(0.08), loading_force=2000.0), 12.0),
+        (
+            dict(pump_current_a=0.0, pump_current_b=0.75, diff_lock=False),
+            dict(slope=-math.atan(0.08), loading_force=2000.0),
+            12.0,
+        ),
         (dict(pump_current_b=0.0, brake_torque_front=3000.0, brake_torque_rear=3000.0), {}, 6.0),
     ]
     for cmd, env, dur in seq:
@@ -101,6 +107,8 @@ def test_random_command_sequences_stay_finite_and_within_relief(seq: list) -> No
 
 
 def test_physics_has_no_ros_import() -> None:
-    code = ("import sys; import mwm_plant.physics as m; m.Plant().advance(0.1); "
-            "assert not [k for k in sys.modules if k.startswith(('rclpy', 'rosidl'))]")
+    code = (
+        "import sys; import mwm_plant.physics as m; m.Plant().advance(0.1); "
+        "assert not [k for k in sys.modules if k.startswith(('rclpy', 'rosidl'))]"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -10,7 +10,7 @@ from plant_testlib import RPM, d8_current, edc_current
 
 from mwm_plant.physics import BURCKHARDT, Plant, load_params, pack
 from mwm_plant.physics import layout as L
-from mwm_plant.physics.engine import full_load_torque, fuel_mass_rate, shuffle_torque
+from mwm_plant.physics.engine import fuel_mass_rate, full_load_torque, shuffle_torque
 from mwm_plant.physics.tyre import burckhardt
 
 G = 9.81
@@ -64,12 +64,12 @@ def leak_coefficients(p: np.ndarray) -> tuple[float, float, float, float]:
 
 
 @pytest.mark.parametrize("gear,zp,zm", [(1, 1.0, 1.0), (1, 0.6, 1.0), (2, 1.0, 0.5)])
-def test_steady_speed_from_displacements_and_ratios(params: dict, gear: int, zp: float,
-                                                    zm: float) -> None:
+def test_steady_speed_from_displacements_and_ratios(
+    params: dict, gear: int, zp: float, zm: float
+) -> None:
     pl = Plant(params)
     pl.set_environment(surface="asphalt_dry")
-    pl.set_command(motor_current=d8_current(zm), engine_speed_request=2000 * RPM,
-                   gear_request=gear)
+    pl.set_command(motor_current=d8_current(zm), engine_speed_request=2000 * RPM, gear_request=gear)
     for k in range(1, 101):  # stroke the pump over 10 s (a full kick in 2nd gear stalls)
         pl.set_command(pump_current_a=edc_current(zp * k / 100))
         pl.advance(0.1)
@@ -96,8 +96,9 @@ def test_grade_ability_eq_3_2(params: dict) -> None:
     pl = Plant(params)
     theta = math.atan(20.0 / 100.0)  # (3.1)
     pl.set_environment(surface="asphalt_dry", slope=theta)
-    pl.set_command(pump_current_a=edc_current(0.5), engine_speed_request=2000 * RPM,
-                   brake_torque_front=0.0)
+    pl.set_command(
+        pump_current_a=edc_current(0.5), engine_speed_request=2000 * RPM, brake_torque_front=0.0
+    )
     st = settle(pl, 30.0)
     assert st["velocity"] > 0.3 and abs(st["acceleration"]) < 1e-3
     m = 7000.0
@@ -116,8 +117,9 @@ def test_relief_limits_tractive_force_in_second_gear(params: dict) -> None:
     = motor torque at that pressure (3.8) through the gears (3.10), below adhesion."""
     pl = Plant(params)
     pl.set_environment(surface="asphalt_dry", loading_force=60000.0)
-    pl.set_command(pump_current_a=edc_current(0.25), engine_speed_request=1800 * RPM,
-                   gear_request=2)
+    pl.set_command(
+        pump_current_a=edc_current(0.25), engine_speed_request=1800 * RPM, gear_request=2
+    )
     st = settle(pl, 10.0)
     p = pl.p
     dp = st["pressure_a"] - st["pressure_b"]
@@ -191,7 +193,9 @@ def test_engine_curves_by_hand() -> None:
     ws = np.linspace(650 * RPM, 2400 * RPM, 500)
     assert max(full_load_torque(float(w), p) * w for w in ws) <= 75e3 * (1 + 1e-9)
     # torque peak at 1600 rpm
-    assert max(ws, key=lambda w: full_load_torque(float(w), p)) == pytest.approx(1600 * RPM, abs=0.5)
+    assert max(ws, key=lambda w: full_load_torque(float(w), p)) == pytest.approx(
+        1600 * RPM, abs=0.5
+    )
     # shuffle torque: 10 % of P_max at 650 rpm, 60 % at 2400 rpm (Table A.1)
     assert shuffle_torque(650 * RPM, p) * 650 * RPM == pytest.approx(7.5e3)
     assert shuffle_torque(w_rated, p) * w_rated == pytest.approx(45e3)
@@ -365,13 +369,21 @@ def test_bad_input_rejected_state_untouched(plant: Plant) -> None:
     plant.advance(0.5)
     x = plant.x.copy()
     u = plant.u.copy()
-    for kwargs in ({"pump_current_a": float("nan")}, {"motor_current": 0.8},
-                   {"engine_speed_request": float("inf")}, {"gear_request": 3},
-                   {"brake_torque_front": -1.0}):
+    for kwargs in (
+        {"pump_current_a": float("nan")},
+        {"motor_current": 0.8},
+        {"engine_speed_request": float("inf")},
+        {"gear_request": 3},
+        {"brake_torque_front": -1.0},
+    ):
         with pytest.raises(ValueError):
             plant.set_command(pump_current_b=0.5, **kwargs)
-    for kwargs in ({"slope": 1.0}, {"surface": "lava"}, {"payload_mass": float("nan")},
-                   {"loading_force": -5.0}):
+    for kwargs in (
+        {"slope": 1.0},
+        {"surface": "lava"},
+        {"payload_mass": float("nan")},
+        {"loading_force": -5.0},
+    ):
         with pytest.raises(ValueError):
             plant.set_environment(**kwargs)
     with pytest.raises(ValueError):

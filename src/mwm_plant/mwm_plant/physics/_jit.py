@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -13,14 +14,15 @@ try:  # pragma: no cover - exercised implicitly
     import numba
 
     def njit(fn: F) -> F:
-        return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+        return cast(F, numba.njit(cache=True, nogil=True)(fn))
 
     def njit_parallel(fn: F) -> F:
-        return numba.njit(cache=True, nogil=True, parallel=True)(fn)  # type: ignore[no-any-return]
+        return cast(F, numba.njit(cache=True, nogil=True, parallel=True)(fn))
 
     prange: Any = numba.prange
     JIT = True
 except ImportError:  # pragma: no cover
+
     def njit(fn: F) -> F:
         return fn
 

@@ -19,8 +19,9 @@ from ._jit import njit
 
 
 @njit
-def normal_forces(m_payload: float, slope: float, acc: float, f_ar: float,
-                  p: np.ndarray) -> tuple[float, float]:
+def normal_forces(
+    m_payload: float, slope: float, acc: float, f_ar: float, p: np.ndarray
+) -> tuple[float, float]:
     mb = p[L.P_B_M]
     m = mb + m_payload
     lf, lr, h = p[L.P_B_LF], p[L.P_B_LR], p[L.P_B_H]

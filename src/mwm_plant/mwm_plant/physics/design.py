@@ -16,8 +16,8 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Sequence
 
 from .params import ParameterError, load_params
 
@@ -103,12 +103,29 @@ def design(d: DesignInput) -> DesignResult:
     vp_var = d.motor_displacement_cc * n_m / (d.motor_ratio_range * n_p) / d.eta_v_pump  # (3.13)
     vp_two = vp_var * d.v_max_first_kmh / d.v_max_kmh  # (3.14)
     vm_min = vp_two * n_p * d.eta_v_pump / n_m  # (3.15), see module note
-    return DesignResult(theta, fw, limited, pc, r_gm, r_hst, select_units(r_hst), pcm, t_m, t_w,
-                        i1, n_m, vp_const, vp_var, vp_two, vm_min)
+    return DesignResult(
+        theta,
+        fw,
+        limited,
+        pc,
+        r_gm,
+        r_hst,
+        select_units(r_hst),
+        pcm,
+        t_m,
+        t_w,
+        i1,
+        n_m,
+        vp_const,
+        vp_var,
+        vp_two,
+        vm_min,
+    )
 
 
-def input_from_params(values: dict[str, float], grade_pct: float, v_max_kmh: float,
-                      adhesion: float, payload_kg: float) -> DesignInput:
+def input_from_params(
+    values: dict[str, float], grade_pct: float, v_max_kmh: float, adhesion: float, payload_kg: float
+) -> DesignInput:
     """Machine data from a plant parameter set; the demands come from the caller."""
     i_f = values["differential.final_ratio"]
     i1 = values["gearbox.ratio_1"] * i_f
@@ -137,7 +154,9 @@ def input_from_params(values: dict[str, float], grade_pct: float, v_max_kmh: flo
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="mwm-hst-design", description=__doc__.split("\n")[0])
-    ap.add_argument("--params", action="append", default=[], help="plant parameter YAML (repeatable)")
+    ap.add_argument(
+        "--params", action="append", default=[], help="plant parameter YAML (repeatable)"
+    )
     ap.add_argument("--grade-pct", type=float, default=30.0, help="grade ability demand [%%]")
     ap.add_argument("--vmax-kmh", type=float, default=40.0, help="maximum speed demand [km/h]")
     ap.add_argument("--adhesion", type=float, default=0.6, help="longitudinal friction mu_L")

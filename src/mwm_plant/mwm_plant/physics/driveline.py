@@ -16,8 +16,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ._jit import njit
 
 
@@ -35,8 +33,18 @@ def coulomb_1(w: float, m: float, tau: float, bound: float, dt: float) -> tuple[
 
 
 @njit
-def coulomb_2(w1: float, w2: float, m11: float, m12: float, m22: float, t1: float, t2: float,
-              b1: float, b2: float, dt: float) -> tuple[float, float, float, float]:
+def coulomb_2(
+    w1: float,
+    w2: float,
+    m11: float,
+    m12: float,
+    m22: float,
+    t1: float,
+    t2: float,
+    b1: float,
+    b2: float,
+    dt: float,
+) -> tuple[float, float, float, float]:
     """Two coupled DOFs with mass matrix [[m11, m12], [m12, m22]] and friction bounds b1, b2.
 
     Returns (w1', w2', lam1, lam2) with M (w' - w) = dt t - lam, |lam_i| <= dt b_i and

@@ -77,15 +77,17 @@ def friction_sign(w: float, p: np.ndarray) -> float:
 
 
 @njit
-def unit_loss_torque(w: float, dp: float, cf: float, cv: float, t0: float, dmax: float,
-                     p: np.ndarray) -> float:
+def unit_loss_torque(
+    w: float, dp: float, cf: float, cv: float, t0: float, dmax: float, p: np.ndarray
+) -> float:
     """Signed loss torque opposing rotation w (positive for w > 0)."""
     return friction_sign(w, p) * (cf * dmax * abs(dp) + t0) + cv * w
 
 
 @njit
-def solve_pressures(pa: float, pb: float, s_a: float, pc: float, dt: float, p: np.ndarray,
-                    out: np.ndarray) -> None:
+def solve_pressures(
+    pa: float, pb: float, s_a: float, pc: float, dt: float, p: np.ndarray, out: np.ndarray
+) -> None:
     """Backward-Euler step of the two line pressures.
 
     s_a: ideal volume flow into A from the displacements [m^3/s] (B receives -s_a).

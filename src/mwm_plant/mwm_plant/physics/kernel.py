@@ -21,7 +21,7 @@ from . import layout as L
 from ._jit import njit, njit_parallel, prange
 from .body import drag_force, normal_forces
 from .driveline import coulomb_1, coulomb_2, transmitted_torque
-from .engine import full_load_torque, fuel_mass_rate, governor_rack, shuffle_torque
+from .engine import fuel_mass_rate, full_load_torque, governor_rack, shuffle_torque
 from .hst import d8_target, edc_target, pcor_ratio, servo, solve_pressures, unit_loss_torque
 from .tyre import tyre_step
 
@@ -35,8 +35,12 @@ def gear_ratio(g: float, p: np.ndarray) -> float:
 def kinetic_energy(x: np.ndarray, p: np.ndarray) -> float:
     m = p[L.P_B_M] + x[L.X_PAYLOAD]
     jw = p[L.P_W_J]
-    return 0.5 * (p[L.P_E_J] * x[L.X_WE] ** 2 + p[L.P_G_JIN] * x[L.X_WM] ** 2
-                  + jw * (x[L.X_WF] ** 2 + x[L.X_WR] ** 2) + m * x[L.X_V] ** 2)
+    return 0.5 * (
+        p[L.P_E_J] * x[L.X_WE] ** 2
+        + p[L.P_G_JIN] * x[L.X_WM] ** 2
+        + jw * (x[L.X_WF] ** 2 + x[L.X_WR] ** 2)
+        + m * x[L.X_V] ** 2
+    )
 
 
 @njit
@@ -221,9 +225,17 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
         else:
             a = jin * k * k
             wf1, wr1, lam_f, lam_r = coulomb_2(
-                wf0, wr0, jw + a * share * share, a * share * (1.0 - share),
+                wf0,
+                wr0,
+                jw + a * share * share,
+                a * share * (1.0 - share),
                 jw + a * (1.0 - share) * (1.0 - share),
-                share * t_ax - ff * r, (1.0 - share) * t_ax - fr * r, bf, br, dt)
+                share * t_ax - ff * r,
+                (1.0 - share) * t_ax - fr * r,
+                bf,
+                br,
+                dt,
+            )
         wm1 = k * (share * wf1 + (1.0 - share) * wr1) if not locked else k * wf1
     else:
         # motor side free; axle side without the gearbox input
@@ -316,8 +328,13 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
     e_motor = (tl_m * wmm + q_lm * dpl + p[L.P_H_KEM] * (pa * pa + pb * pb)) * dt
     x[L.X_E_PUMP] += e_pump
     x[L.X_E_MOTOR] += e_motor
-    e_line = ((q_rab + q_rba) * abs(dpl) + (pc - pa) * q_ca + (pc - pb) * q_cb
-              + t_charge * wem - pc * (q_ca + q_cb)) * dt
+    e_line = (
+        (q_rab + q_rba) * abs(dpl)
+        + (pc - pa) * q_ca
+        + (pc - pb) * q_cb
+        + t_charge * wem
+        - pc * (q_ca + q_cb)
+    ) * dt
     x[L.X_E_LINE] += e_line
     if engaged:
         pw = t_motor * wmm  # motor shaft power into the gearbox

@@ -13,10 +13,11 @@ Errors: an unknown key, a missing key, a non-numeric value or a value out of its
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import yaml
@@ -58,76 +59,379 @@ SCHEMA: tuple[Spec, ...] = (
     _s("engine.max_power_kw", 75.0, 5.0, 1000.0, 1e3, "maximum power at rated speed [A.1]"),
     _s("engine.max_speed_rpm", 2400.0, 1000.0, 5000.0, RPM, "rated = maximum speed n_max [A.1]"),
     _s("engine.idle_speed_rpm", 850.0, 300.0, 1500.0, RPM, "idle speed n_idl [A.1]"),
-    _s("engine.min_speed_rpm", 650.0, 200.0, 1200.0, RPM, "minimum speed; below it the engine stalls [A.1]"),
-    _s("engine.peak_torque_speed_rpm", 1600.0, 800.0, 3000.0, RPM, "speed of the torque peak [est]"),
-    _s("engine.torque_rise", 0.155, 0.0, 0.6, 1.0, "T_peak/T_rated - 1; <= 0.166 keeps the power peak at rated speed [est]"),
+    _s(
+        "engine.min_speed_rpm",
+        650.0,
+        200.0,
+        1200.0,
+        RPM,
+        "minimum speed; below it the engine stalls [A.1]",
+    ),
+    _s(
+        "engine.peak_torque_speed_rpm", 1600.0, 800.0, 3000.0, RPM, "speed of the torque peak [est]"
+    ),
+    _s(
+        "engine.torque_rise",
+        0.155,
+        0.0,
+        0.6,
+        1.0,
+        "T_peak/T_rated - 1; <= 0.166 keeps the power peak at rated speed [est]",
+    ),
     _s("engine.inertia_kgm2", 1.0, 0.05, 20.0, 1.0, "engine + pump rotating inertia J_CE [A.1]"),
     _s("engine.rack_time_constant_s", 0.1, 0.001, 2.0, 1.0, "fuel rack delay t_fr, eq. 4.7 [A.1]"),
-    _s("engine.brake_power_max_pct", 60.0, 0.0, 100.0, 0.01, "shuffle (braking) power at max speed, % of P_max [A.1]"),
-    _s("engine.brake_power_min_pct", 10.0, 0.0, 100.0, 0.01, "shuffle power at min speed, % of P_max [A.1]"),
-    _s("engine.bsfc_min_g_kwh", 210.0, 150.0, 400.0, 1e-3 / 3.6e6, "minimum specific fuel consumption [A.1]"),
-    _s("engine.bsfc_best_speed_rpm", 1500.0, 600.0, 4000.0, RPM, "speed of best indicated efficiency [est]"),
-    _s("engine.bsfc_speed_falloff", 0.5, 0.0, 3.0, 1.0, "indicated efficiency fall-off: 1 - k((n-n_best)/n_max)^2 [est]"),
+    _s(
+        "engine.brake_power_max_pct",
+        60.0,
+        0.0,
+        100.0,
+        0.01,
+        "shuffle (braking) power at max speed, % of P_max [A.1]",
+    ),
+    _s(
+        "engine.brake_power_min_pct",
+        10.0,
+        0.0,
+        100.0,
+        0.01,
+        "shuffle power at min speed, % of P_max [A.1]",
+    ),
+    _s(
+        "engine.bsfc_min_g_kwh",
+        210.0,
+        150.0,
+        400.0,
+        1e-3 / 3.6e6,
+        "minimum specific fuel consumption [A.1]",
+    ),
+    _s(
+        "engine.bsfc_best_speed_rpm",
+        1500.0,
+        600.0,
+        4000.0,
+        RPM,
+        "speed of best indicated efficiency [est]",
+    ),
+    _s(
+        "engine.bsfc_speed_falloff",
+        0.5,
+        0.0,
+        3.0,
+        1.0,
+        "indicated efficiency fall-off: 1 - k((n-n_best)/n_max)^2 [est]",
+    ),
     _s("engine.fuel_lhv_mj_kg", 42.7, 30.0, 50.0, 1e6, "diesel lower heating value (EN 590) [est]"),
-    _s("engine.fuel_density_kg_l", 0.835, 0.7, 1.0, 1e3, "diesel density (EN 590: 0.820-0.845) [est]"),
-    _s("engine.governor_demand_low_rpm", 850.0, 300.0, 5000.0, RPM, "allowed-speed-difference map point 1 (Fig. 4.4) [est]"),
+    _s(
+        "engine.fuel_density_kg_l",
+        0.835,
+        0.7,
+        1.0,
+        1e3,
+        "diesel density (EN 590: 0.820-0.845) [est]",
+    ),
+    _s(
+        "engine.governor_demand_low_rpm",
+        850.0,
+        300.0,
+        5000.0,
+        RPM,
+        "allowed-speed-difference map point 1 (Fig. 4.4) [est]",
+    ),
     _s("engine.governor_demand_mid_rpm", 1600.0, 300.0, 5000.0, RPM, "map point 2 [est]"),
     _s("engine.governor_demand_high_rpm", 2400.0, 300.0, 5000.0, RPM, "map point 3 [est]"),
-    _s("engine.governor_allowed_low_rpm", 60.0, 5.0, 600.0, RPM, "allowed speed difference e_alw at point 1 [est]"),
+    _s(
+        "engine.governor_allowed_low_rpm",
+        60.0,
+        5.0,
+        600.0,
+        RPM,
+        "allowed speed difference e_alw at point 1 [est]",
+    ),
     _s("engine.governor_allowed_mid_rpm", 90.0, 5.0, 600.0, RPM, "e_alw at point 2 [est]"),
     _s("engine.governor_allowed_high_rpm", 120.0, 5.0, 600.0, RPM, "e_alw at point 3 [est]"),
     # --- hydrostatic transmission (thesis 4.4)
     _s("hst.pump_displacement_cc", 78.0, 5.0, 500.0, CC_REV, "H1 pump maximum displacement [cat]"),
-    _s("hst.motor_displacement_cc", 110.0, 5.0, 500.0, CC_REV, "S51 motor maximum displacement [cat]"),
-    _s("hst.motor_min_ratio", 0.4, 0.05, 1.0, 1.0, "motor minimum-displacement stop, fraction of max [est]"),
-    _s("hst.bulk_modulus_bar", 12000.0, 1000.0, 20000.0, BAR, "effective bulk modulus of oil + hoses [est]"),
+    _s(
+        "hst.motor_displacement_cc",
+        110.0,
+        5.0,
+        500.0,
+        CC_REV,
+        "S51 motor maximum displacement [cat]",
+    ),
+    _s(
+        "hst.motor_min_ratio",
+        0.4,
+        0.05,
+        1.0,
+        1.0,
+        "motor minimum-displacement stop, fraction of max [est]",
+    ),
+    _s(
+        "hst.bulk_modulus_bar",
+        12000.0,
+        1000.0,
+        20000.0,
+        BAR,
+        "effective bulk modulus of oil + hoses [est]",
+    ),
     _s("hst.line_volume_l", 1.0, 0.05, 20.0, 1e-3, "oil volume of each loop line A, B [est]"),
     _s("hst.charge_pressure_bar", 25.0, 5.0, 50.0, BAR, "charge pressure [cat]"),
     _s("hst.charge_pump_cc", 17.0, 0.0, 100.0, CC_REV, "charge pump displacement [cat]"),
     _s("hst.charge_pump_efficiency", 0.8, 0.1, 1.0, 1.0, "charge pump total efficiency [est]"),
-    _s("hst.check_valve_conductance_lpm_bar", 50.0, 1.0, 1000.0, LPM_BAR, "charge check valve conductance [est]"),
-    _s("hst.relief_pressure_bar", 420.0, 100.0, 500.0, BAR, "high-pressure relief setting, differential [cat]"),
-    _s("hst.relief_conductance_lpm_bar", 30.0, 0.5, 200.0, LPM_BAR, "relief conductance above cracking [est]"),
-    _s("hst.rated_pressure_bar", 300.0, 50.0, 500.0, BAR, "rating point pressure of the efficiencies below [est]"),
-    _s("hst.rated_speed_rpm", 2000.0, 500.0, 5000.0, RPM, "rating point speed of the efficiencies below [est]"),
-    _s("hst.pump_volumetric_efficiency", 0.97, 0.7, 1.0, 1.0, "pump eta_v at the rating point (eq. 4.12) [est]"),
-    _s("hst.pump_mh_efficiency", 0.95, 0.7, 1.0, 1.0, "pump eta_mh at the rating point (eq. 4.11) [est]"),
-    _s("hst.motor_volumetric_efficiency", 0.97, 0.7, 1.0, 1.0, "motor eta_v at the rating point (eq. 4.16) [est]"),
-    _s("hst.motor_mh_efficiency", 0.95, 0.7, 1.0, 1.0, "motor eta_mh, thesis range 0.93-0.98 (eq. 3.8) [cat]"),
-    _s("hst.internal_leak_share", 0.7, 0.0, 1.0, 1.0, "share of the volumetric loss that is cross-port leakage [est]"),
-    _s("hst.pressure_friction_share", 0.6, 0.0, 1.0, 1.0, "share of the torque loss proportional to pressure [est]"),
-    _s("hst.viscous_friction_share", 0.3, 0.0, 1.0, 1.0, "share of the torque loss proportional to speed [est]"),
-    _s("hst.friction_speed_scale_rad_s", 0.5, 0.01, 20.0, 1.0, "smoothing of the friction sign near zero speed [est]"),
+    _s(
+        "hst.check_valve_conductance_lpm_bar",
+        50.0,
+        1.0,
+        1000.0,
+        LPM_BAR,
+        "charge check valve conductance [est]",
+    ),
+    _s(
+        "hst.relief_pressure_bar",
+        420.0,
+        100.0,
+        500.0,
+        BAR,
+        "high-pressure relief setting, differential [cat]",
+    ),
+    _s(
+        "hst.relief_conductance_lpm_bar",
+        30.0,
+        0.5,
+        200.0,
+        LPM_BAR,
+        "relief conductance above cracking [est]",
+    ),
+    _s(
+        "hst.rated_pressure_bar",
+        300.0,
+        50.0,
+        500.0,
+        BAR,
+        "rating point pressure of the efficiencies below [est]",
+    ),
+    _s(
+        "hst.rated_speed_rpm",
+        2000.0,
+        500.0,
+        5000.0,
+        RPM,
+        "rating point speed of the efficiencies below [est]",
+    ),
+    _s(
+        "hst.pump_volumetric_efficiency",
+        0.97,
+        0.7,
+        1.0,
+        1.0,
+        "pump eta_v at the rating point (eq. 4.12) [est]",
+    ),
+    _s(
+        "hst.pump_mh_efficiency",
+        0.95,
+        0.7,
+        1.0,
+        1.0,
+        "pump eta_mh at the rating point (eq. 4.11) [est]",
+    ),
+    _s(
+        "hst.motor_volumetric_efficiency",
+        0.97,
+        0.7,
+        1.0,
+        1.0,
+        "motor eta_v at the rating point (eq. 4.16) [est]",
+    ),
+    _s(
+        "hst.motor_mh_efficiency",
+        0.95,
+        0.7,
+        1.0,
+        1.0,
+        "motor eta_mh, thesis range 0.93-0.98 (eq. 3.8) [cat]",
+    ),
+    _s(
+        "hst.internal_leak_share",
+        0.7,
+        0.0,
+        1.0,
+        1.0,
+        "share of the volumetric loss that is cross-port leakage [est]",
+    ),
+    _s(
+        "hst.pressure_friction_share",
+        0.6,
+        0.0,
+        1.0,
+        1.0,
+        "share of the torque loss proportional to pressure [est]",
+    ),
+    _s(
+        "hst.viscous_friction_share",
+        0.3,
+        0.0,
+        1.0,
+        1.0,
+        "share of the torque loss proportional to speed [est]",
+    ),
+    _s(
+        "hst.friction_speed_scale_rad_s",
+        0.5,
+        0.01,
+        20.0,
+        1.0,
+        "smoothing of the friction sign near zero speed [est]",
+    ),
     # --- displacement actuators (thesis 5.4, 5.5)
-    _s("actuators.edc_threshold_current_ma", 350.0, 0.0, 2000.0, 1e-3, "EDC threshold current [T5.1]"),
-    _s("actuators.edc_end_current_ma", 820.0, 0.0, 2000.0, 1e-3, "EDC end current (full displacement) [T5.1]"),
+    _s(
+        "actuators.edc_threshold_current_ma",
+        350.0,
+        0.0,
+        2000.0,
+        1e-3,
+        "EDC threshold current [T5.1]",
+    ),
+    _s(
+        "actuators.edc_end_current_ma",
+        820.0,
+        0.0,
+        2000.0,
+        1e-3,
+        "EDC end current (full displacement) [T5.1]",
+    ),
     _s("actuators.edc_max_current_ma", 920.0, 0.0, 2000.0, 1e-3, "EDC maximum current [T5.1]"),
-    _s("actuators.edc_time_constant_s", 0.15, 0.001, 5.0, 1.0, "swashplate servo time constant [est]"),
-    _s("actuators.edc_rate_limit_per_s", 2.0, 0.05, 100.0, 1.0, "swashplate rate limit, full strokes per second [est]"),
-    _s("actuators.d8_start_current_ma", 320.0, 0.0, 2000.0, 1e-3, "D8 start current (maximum displacement) [T5.2]"),
-    _s("actuators.d8_end_current_ma", 594.0, 0.0, 2000.0, 1e-3, "D8 end current (minimum displacement) [T5.2]"),
+    _s(
+        "actuators.edc_time_constant_s",
+        0.15,
+        0.001,
+        5.0,
+        1.0,
+        "swashplate servo time constant [est]",
+    ),
+    _s(
+        "actuators.edc_rate_limit_per_s",
+        2.0,
+        0.05,
+        100.0,
+        1.0,
+        "swashplate rate limit, full strokes per second [est]",
+    ),
+    _s(
+        "actuators.d8_start_current_ma",
+        320.0,
+        0.0,
+        2000.0,
+        1e-3,
+        "D8 start current (maximum displacement) [T5.2]",
+    ),
+    _s(
+        "actuators.d8_end_current_ma",
+        594.0,
+        0.0,
+        2000.0,
+        1e-3,
+        "D8 end current (minimum displacement) [T5.2]",
+    ),
     _s("actuators.d8_max_current_ma", 750.0, 0.0, 2000.0, 1e-3, "D8 maximum current [T5.2]"),
     _s("actuators.d8_time_constant_s", 0.2, 0.001, 5.0, 1.0, "bent-axis servo time constant [est]"),
     _s("actuators.d8_rate_limit_per_s", 1.5, 0.05, 100.0, 1.0, "bent-axis rate limit [est]"),
-    _s("actuators.pcor_start_pressure_bar", 330.0, 110.0, 370.0, BAR, "PCOR start pressure, settable 110-370 bar [cat]"),
-    _s("actuators.pcor_band_bar", 15.0, 1.0, 100.0, BAR, "pressure rise over which PCOR drives the motor to max [est]"),
+    _s(
+        "actuators.pcor_start_pressure_bar",
+        330.0,
+        110.0,
+        370.0,
+        BAR,
+        "PCOR start pressure, settable 110-370 bar [cat]",
+    ),
+    _s(
+        "actuators.pcor_band_bar",
+        15.0,
+        1.0,
+        100.0,
+        BAR,
+        "pressure rise over which PCOR drives the motor to max [est]",
+    ),
     # --- gearbox (thesis 4.5) and central differential (4.6)
     _s("gearbox.ratio_1", 3.5, 0.5, 20.0, 1.0, "first gear ratio [A.1]"),
     _s("gearbox.ratio_2", 1.0, 0.2, 20.0, 1.0, "second gear ratio [A.1]"),
     _s("gearbox.efficiency", 0.9, 0.5, 1.0, 1.0, "gearbox efficiency, driving and braking [A.1]"),
-    _s("gearbox.neutral_time_s", 0.2, 0.0, 5.0, 1.0, "torque interruption before synchronising [est]"),
-    _s("gearbox.synchroniser_torque_nm", 400.0, 1.0, 5000.0, 1.0, "synchroniser friction torque at the input [est]"),
+    _s(
+        "gearbox.neutral_time_s",
+        0.2,
+        0.0,
+        5.0,
+        1.0,
+        "torque interruption before synchronising [est]",
+    ),
+    _s(
+        "gearbox.synchroniser_torque_nm",
+        400.0,
+        1.0,
+        5000.0,
+        1.0,
+        "synchroniser friction torque at the input [est]",
+    ),
     _s("gearbox.input_inertia_kgm2", 0.05, 0.001, 5.0, 1.0, "motor + gearbox input inertia [est]"),
-    _s("differential.final_ratio", 20.0, 1.0, 100.0, 1.0, "central differential (final) ratio [A.1]"),
+    _s(
+        "differential.final_ratio",
+        20.0,
+        1.0,
+        100.0,
+        1.0,
+        "central differential (final) ratio [A.1]",
+    ),
     _s("differential.efficiency", 0.9, 0.5, 1.0, 1.0, "differential efficiency [A.1]"),
-    _s("differential.front_torque_share", 0.5, 0.05, 0.95, 1.0, "front share of the torque, open mode [A.1]"),
-    _s("differential.lock_speed_tolerance_rad_s", 0.5, 0.001, 50.0, 1.0, "axle speed difference below which the lock engages [est]"),
+    _s(
+        "differential.front_torque_share",
+        0.5,
+        0.05,
+        0.95,
+        1.0,
+        "front share of the torque, open mode [A.1]",
+    ),
+    _s(
+        "differential.lock_speed_tolerance_rad_s",
+        0.5,
+        0.001,
+        50.0,
+        1.0,
+        "axle speed difference below which the lock engages [est]",
+    ),
     # --- wheels / axles (thesis 4.7), one equivalent wheel per axle
     _s("wheels.radius_m", 0.5, 0.1, 2.0, 1.0, "wheel radius r_w [A.1]"),
-    _s("wheels.inertia_kgm2", 100.0, 1.0, 2000.0, 1.0, "wheel/axle moment of inertia, per axle [A.1]"),
-    _s("wheels.relaxation_length_m", 0.3, 0.02, 3.0, 1.0, "longitudinal relaxation length of the tyre [est]"),
-    _s("wheels.deflection_damping_ratio", 0.7, 0.0, 3.0, 1.0, "damping of the tyre deflection, fraction of critical [est]"),
-    _s("wheels.max_brake_torque_nm", 20000.0, 100.0, 200000.0, 1.0, "largest accepted service brake torque per axle [est]"),
+    _s(
+        "wheels.inertia_kgm2",
+        100.0,
+        1.0,
+        2000.0,
+        1.0,
+        "wheel/axle moment of inertia, per axle [A.1]",
+    ),
+    _s(
+        "wheels.relaxation_length_m",
+        0.3,
+        0.02,
+        3.0,
+        1.0,
+        "longitudinal relaxation length of the tyre [est]",
+    ),
+    _s(
+        "wheels.deflection_damping_ratio",
+        0.7,
+        0.0,
+        3.0,
+        1.0,
+        "damping of the tyre deflection, fraction of critical [est]",
+    ),
+    _s(
+        "wheels.max_brake_torque_nm",
+        20000.0,
+        100.0,
+        200000.0,
+        1.0,
+        "largest accepted service brake torque per axle [est]",
+    ),
     # --- vehicle body (thesis 4.8)
     _s("body.mass_kg", 7000.0, 500.0, 100000.0, 1.0, "vehicle mass m_CoG [A.1]"),
     _s("body.cog_to_front_axle_m", 1.5, 0.1, 10.0, 1.0, "l_F [A.1]"),
@@ -137,7 +441,14 @@ SCHEMA: tuple[Spec, ...] = (
     _s("body.frontal_area_m2", 5.0, 0.0, 50.0, 1.0, "S_X [A.1]"),
     _s("body.air_density_kg_m3", 1.2, 0.5, 1.5, 1.0, "rho_A [est]"),
     _s("body.gravity_m_s2", 9.81, 9.7, 9.9, 1.0, "g [thesis]"),
-    _s("body.payload_ahead_of_front_axle_m", 1.0, -10.0, 10.0, 1.0, "payload CoG ahead of the front axle (forks) [est]"),
+    _s(
+        "body.payload_ahead_of_front_axle_m",
+        1.0,
+        -10.0,
+        10.0,
+        1.0,
+        "payload CoG ahead of the front axle (forks) [est]",
+    ),
     _s("body.payload_height_m", 1.0, 0.0, 10.0, 1.0, "payload CoG height [est]"),
 )
 
@@ -181,7 +492,9 @@ def _section(doc: Any, source: str) -> Mapping[str, Any]:
     return sect
 
 
-def validate(values: Mapping[str, Any], *, require_all: bool = True, source: str = "parameters") -> dict[str, float]:
+def validate(
+    values: Mapping[str, Any], *, require_all: bool = True, source: str = "parameters"
+) -> dict[str, float]:
     """Check names, types and ranges; return a complete dict of floats.
 
     Keys of the ``node`` group (the ROS node's own settings) are passed over.
@@ -206,8 +519,10 @@ def validate(values: Mapping[str, Any], *, require_all: bool = True, source: str
     if require_all:
         missing = [s.key for s in SCHEMA if s.key not in seen]
         if missing:
-            raise ParameterError(f"{source}: missing parameter '{missing[0]}'" + (
-                f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
+            raise ParameterError(
+                f"{source}: missing parameter '{missing[0]}'"
+                + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else "")
+            )
     _check_consistency(out, source)
     return out
 
@@ -217,15 +532,32 @@ def _check_consistency(v: Mapping[str, float], source: str) -> None:
         raise ParameterError(f"{source}: parameter '{key}' {why}")
 
     if not v["engine.min_speed_rpm"] < v["engine.idle_speed_rpm"] < v["engine.max_speed_rpm"]:
-        bad("engine.idle_speed_rpm", "must lie between engine.min_speed_rpm and engine.max_speed_rpm")
-    if not v["engine.min_speed_rpm"] < v["engine.peak_torque_speed_rpm"] < v["engine.max_speed_rpm"]:
+        bad(
+            "engine.idle_speed_rpm",
+            "must lie between engine.min_speed_rpm and engine.max_speed_rpm",
+        )
+    if (
+        not v["engine.min_speed_rpm"]
+        < v["engine.peak_torque_speed_rpm"]
+        < v["engine.max_speed_rpm"]
+    ):
         bad("engine.peak_torque_speed_rpm", "must lie between the minimum and maximum speed")
     g = [v[f"engine.governor_demand_{s}_rpm"] for s in ("low", "mid", "high")]
     if not g[0] < g[1] < g[2]:
-        bad("engine.governor_demand_mid_rpm", "governor map speeds must increase (low < mid < high)")
-    if not v["actuators.edc_threshold_current_ma"] < v["actuators.edc_end_current_ma"] <= v["actuators.edc_max_current_ma"]:
+        bad(
+            "engine.governor_demand_mid_rpm", "governor map speeds must increase (low < mid < high)"
+        )
+    if (
+        not v["actuators.edc_threshold_current_ma"]
+        < v["actuators.edc_end_current_ma"]
+        <= v["actuators.edc_max_current_ma"]
+    ):
         bad("actuators.edc_end_current_ma", "needs threshold < end <= max current")
-    if not v["actuators.d8_start_current_ma"] < v["actuators.d8_end_current_ma"] <= v["actuators.d8_max_current_ma"]:
+    if (
+        not v["actuators.d8_start_current_ma"]
+        < v["actuators.d8_end_current_ma"]
+        <= v["actuators.d8_max_current_ma"]
+    ):
         bad("actuators.d8_end_current_ma", "needs start < end <= max current")
     if v["hst.pressure_friction_share"] + v["hst.viscous_friction_share"] > 1.0:
         bad("hst.viscous_friction_share", "pressure + viscous friction shares must not exceed 1")
@@ -364,16 +696,20 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
     # (internal) and case (external) leakage, both laminar (proportional to pressure).
     pr, wr = si["hst.rated_pressure_bar"], si["hst.rated_speed_rpm"]
     s_int = si["hst.internal_leak_share"]
-    for d, etav, k_int, k_ext in ((dp, si["hst.pump_volumetric_efficiency"], L.P_H_KLP, L.P_H_KEP),
-                                  (dm, si["hst.motor_volumetric_efficiency"], L.P_H_KLM, L.P_H_KEM)):
+    for d, etav, k_int, k_ext in (
+        (dp, si["hst.pump_volumetric_efficiency"], L.P_H_KLP, L.P_H_KEP),
+        (dm, si["hst.motor_volumetric_efficiency"], L.P_H_KLM, L.P_H_KEM),
+    ):
         ql = (1.0 - etav) * d * wr
         p[k_int] = s_int * ql / pr
         p[k_ext] = (1.0 - s_int) * ql / pr
     # torque loss at the rating point: pump T_id (1/eta_mh - 1), motor T_id (1 - eta_mh),
     # split into a part proportional to pressure, one to speed and a constant part.
     fs, vs = si["hst.pressure_friction_share"], si["hst.viscous_friction_share"]
-    for d, tl, kf, kv, k0 in ((dp, dp * pr * (1.0 / si["hst.pump_mh_efficiency"] - 1.0), L.P_H_CFP, L.P_H_CVP, L.P_H_T0P),
-                              (dm, dm * pr * (1.0 - si["hst.motor_mh_efficiency"]), L.P_H_CFM, L.P_H_CVM, L.P_H_T0M)):
+    for d, tl, kf, kv, k0 in (
+        (dp, dp * pr * (1.0 / si["hst.pump_mh_efficiency"] - 1.0), L.P_H_CFP, L.P_H_CVP, L.P_H_T0P),
+        (dm, dm * pr * (1.0 - si["hst.motor_mh_efficiency"]), L.P_H_CFM, L.P_H_CVM, L.P_H_T0M),
+    ):
         p[kf] = fs * tl / (d * pr)
         p[kv] = vs * tl / wr
         p[k0] = (1.0 - fs - vs) * tl

@@ -14,12 +14,13 @@ after every advance and a non-finite state raises (it has not happened in the te
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from . import layout as L
-from .kernel import init_state, kinetic_energy, hydraulic_energy, run
+from .kernel import hydraulic_energy, init_state, kinetic_energy, run
 from .params import load_params, pack
 from .surfaces import DEFAULT_TERRAIN, terrain
 
@@ -39,8 +40,16 @@ ENERGY_KEYS: tuple[tuple[str, int], ...] = (
     ("loading_work", L.X_E_LOAD),
 )
 LOSS_KEYS: tuple[str, ...] = (
-    "pump_loss", "motor_loss", "line_loss", "gearbox_loss", "differential_loss",
-    "tyre_slip_loss", "rolling_loss", "drag_loss", "brake_loss", "loading_work",
+    "pump_loss",
+    "motor_loss",
+    "line_loss",
+    "gearbox_loss",
+    "differential_loss",
+    "tyre_slip_loss",
+    "rolling_loss",
+    "drag_loss",
+    "brake_loss",
+    "loading_work",
 )
 
 MAX_SLOPE_RAD = 0.6  # about 68 %: far beyond what the machine can climb
@@ -116,8 +125,9 @@ class Plant:
         if motor_current is not None:
             new[L.U_IM] = _in_range("motor_current", motor_current, 0.0, p[L.P_A_D8_IMAX])
         if engine_speed_request is not None:
-            new[L.U_WREQ] = _in_range("engine_speed_request", engine_speed_request, 0.0,
-                                      1.2 * p[L.P_E_WMAX])
+            new[L.U_WREQ] = _in_range(
+                "engine_speed_request", engine_speed_request, 0.0, 1.2 * p[L.P_E_WMAX]
+            )
         if gear_request is not None:
             g = _finite("gear_request", gear_request)
             if g not in (0.0, 1.0, 2.0):

@@ -32,9 +32,20 @@ def burckhardt(s: float, c1: float, c2: float, c3: float) -> float:
 
 
 @njit
-def tyre_step(u: float, w: float, v: float, fz: float, c1: float, c2: float, c3: float,
-              j_wheel: float, m_share: float, dt: float, p: np.ndarray,
-              out: np.ndarray) -> None:
+def tyre_step(
+    u: float,
+    w: float,
+    v: float,
+    fz: float,
+    c1: float,
+    c2: float,
+    c3: float,
+    j_wheel: float,
+    m_share: float,
+    dt: float,
+    p: np.ndarray,
+    out: np.ndarray,
+) -> None:
     """Advance the deflection; out = [u', slip, force]."""
     r = p[L.P_W_R]
     sigma = p[L.P_W_SIGMA]

@@ -1,0 +1,503 @@
+"""ROS 2 node around :class:`mwm_plant.physics.Plant`: the emulated machine in real time.
+
+Topics (all names relative, so ``--ros-args -r __ns:=/machine2`` runs a second machine):
+  publishes  machine_state     mwm_interfaces/MachineState   every 1/publish_rate_hz
+             diagnostics       diagnostic_msgs/DiagnosticArray at 1 Hz
+             /clock            rosgraph_msgs/Clock (lockstep mode only; global by nature)
+  subscribes actuator_command  mwm_interfaces/ActuatorCommand
+             work_environment  mwm_interfaces/WorkEnvironment
+Services:    reset             std_srvs/Trigger: machine back to rest at the origin, engine idling
+
+Real-time mode (default): a wall-clock timer at ``rate_hz`` advances the physics by the
+monotonic time elapsed since the last tick (fixed internal step, remainder carried), so the
+machine never drifts from wall time; ticks later than 1.5 periods count as overruns; the
+real-time factor is machine time over wall time.
+
+Lockstep mode (``lockstep: true``): deterministic, as fast as the graph allows. For k = 0, 1, ...
+the node publishes /clock = t_k and machine_state stamped t_k, waits for actuator_command
+stamped t_k (and work_environment stamped t_k with ``lockstep_wait_environment``), applies them
+and advances one tick. A missing answer is asked for again (state re-published) every
+``lockstep_retry_s``; after ``lockstep_timeout_s`` the tick proceeds without it (counted), the
+command watchdog then acting in machine time.
+
+Command watchdog: with no valid actuator_command for ``command_timeout_s`` (wall time, or
+machine time in lockstep) the solenoid currents fall to zero (pump to neutral as a real EDC
+does; D8 unpowered = maximum displacement) and the engine request to idle; service brake
+torques keep their last value. A command with NaN / out-of-range values is rejected and
+counted, the last good one kept until the timeout.
+
+Parameters: the physics parameters of ``mwm_plant/config/plant.yaml`` are declared with their
+dotted names (``engine.max_power_kw``, ...), defaults from that file or from ``params_file``;
+``--ros-args --params-file`` overrides them. Changes at run time are validated as a set and
+rejected with the reason when invalid. Node settings: see ``NODE_PARAMS``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from mwm_interfaces.msg import ActuatorCommand, EnergyBalance, MachineState, WorkEnvironment
+from mwm_plant.physics import ParameterError, Plant, load_params, pack
+from mwm_plant.physics.params import SCHEMA, SPECS, validate
+from mwm_plant.physics.surfaces import DEFAULT_TERRAIN, TERRAINS
+
+NODE_NAME = "plant_node"
+
+# name: (default, description)
+NODE_PARAMS: dict[str, tuple[Any, str]] = {
+    "params_file": ("", "plant parameter YAML read at start-up (library layout); '' = packaged"),
+    "rate_hz": (100.0, "physics tick rate [Hz] (wall clock, or per lockstep tick)"),
+    "publish_rate_hz": (100.0, "machine_state publication rate [Hz], <= rate_hz"),
+    "command_timeout_s": (0.1, "watchdog: no valid actuator_command for this long -> currents 0"),
+    "lockstep": (False, "deterministic sim-time lockstep with controller/driver, publishes /clock"),
+    "lockstep_timeout_s": (5.0, "lockstep: wall time to wait for a tick's command before going on"),
+    "lockstep_retry_s": (0.25, "lockstep: re-publish the state if no answer after this wall time"),
+    "lockstep_min_subscribers": (1, "lockstep: machine_state subscribers needed before starting"),
+    "lockstep_wait_environment": (
+        False,
+        "lockstep: also wait for work_environment(t_k) each tick (set when a scenario driver runs)",
+    ),
+    "lockstep_duration_s": (0.0, "lockstep: stop (exit 0) after this machine time; 0 = never"),
+    "max_catch_up_s": (0.5, "real time: longest wall gap advanced in one tick (rest dropped)"),
+    "initial_surface": (DEFAULT_TERRAIN, "terrain at start-up and after reset"),
+    "initial_slope_rad": (0.0, "slope at start-up and after reset [rad]"),
+}
+
+
+def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
+    for k, v in st.items():
+        if k == "energy":
+            e = EnergyBalance()
+            for ek, ev in v.items():
+                setattr(e, ek, float(ev))
+            msg.energy = e
+        elif isinstance(v, bool):
+            setattr(msg, k, v)
+        elif isinstance(v, int):
+            setattr(msg, k, int(v))
+        else:
+            setattr(msg, k, float(v))
+    return msg
+
+
+def _stamp_ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class PlantNode(Node):
+    def __init__(self) -> None:
+        super().__init__(NODE_NAME)
+        for name, (default, doc) in NODE_PARAMS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=doc))
+        g = self.get_parameter
+        try:
+            base = load_params(g("params_file").value) if g("params_file").value else load_params()
+        except ParameterError as exc:
+            self.get_logger().fatal(str(exc))
+            raise
+        for spec in SCHEMA:
+            self.declare_parameter(
+                spec.key,
+                float(base[spec.key]),
+                ParameterDescriptor(
+                    description=spec.doc,
+                    floating_point_range=[FloatingPointRange(from_value=spec.lo, to_value=spec.hi)],
+                ),
+            )
+        values = {s.key: float(g(s.key).value) for s in SCHEMA}
+        try:
+            values = validate(values, source="ROS parameters")
+        except ParameterError as exc:
+            self.get_logger().fatal(str(exc))
+            raise
+        self.rate_hz = float(g("rate_hz").value)
+        self.publish_every = max(1, round(self.rate_hz / float(g("publish_rate_hz").value)))
+        self.command_timeout = float(g("command_timeout_s").value)
+        self.lockstep = bool(g("lockstep").value)
+        self.lockstep_timeout = float(g("lockstep_timeout_s").value)
+        self.lockstep_retry = float(g("lockstep_retry_s").value)
+        self.lockstep_min_subs = int(g("lockstep_min_subscribers").value)
+        self.lockstep_wait_env = bool(g("lockstep_wait_environment").value)
+        self.lockstep_duration = float(g("lockstep_duration_s").value)
+        self.max_catch_up = float(g("max_catch_up_s").value)
+        self.initial_surface = str(g("initial_surface").value)
+        self.initial_slope = float(g("initial_slope_rad").value)
+        if self.initial_surface not in TERRAINS:
+            raise ValueError(f"initial_surface '{self.initial_surface}' unknown")
+        self.tick = 1.0 / self.rate_hz
+
+        self.plant = Plant(values)
+        self.plant.set_environment(surface=self.initial_surface, slope=self.initial_slope)
+        for name in NODE_PARAMS:
+            self.get_logger().info(f"param {name} = {g(name).value!r}")
+        for spec in SCHEMA:
+            self.get_logger().debug(f"param {spec.key} = {values[spec.key]!r}")
+        self.get_logger().info(
+            f"{len(SCHEMA)} physics parameters loaded (step {values['sim.step_s'] * 1e3:.2f} ms)"
+        )
+        self.add_on_set_parameters_callback(self._on_params)
+
+        reliable = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE)
+        self.pub_state = self.create_publisher(MachineState, "machine_state", reliable)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.pub_clock = None
+        if self.lockstep:
+            clock_qos = QoSProfile(
+                depth=10,
+                reliability=QoSReliabilityPolicy.RELIABLE,
+                durability=QoSDurabilityPolicy.VOLATILE,
+            )
+            self.pub_clock = self.create_publisher(Clock, "/clock", clock_qos)
+        self.sub_cmd = self.create_subscription(
+            ActuatorCommand, "actuator_command", self._on_command, reliable
+        )
+        self.sub_env = self.create_subscription(
+            WorkEnvironment, "work_environment", self._on_environment, reliable
+        )
+        self.srv_reset = self.create_service(Trigger, "reset", self._on_reset)
+
+        # counters and watchdog
+        self.rejected_commands = 0
+        self.rejected_environment = 0
+        self.commands = 0
+        self.overruns = 0
+        self.ticks = 0
+        self.timeouts = 0
+        self.lockstep_timeouts = 0
+        self.cmd_timed_out = True  # nothing received yet
+        self.last_cmd_wall = -math.inf
+        self.last_cmd_sim = -math.inf
+        self.kernel_time = 0.0
+        self.kernel_ticks = 0
+        self.rtf_wall0 = time.monotonic()
+        self.rtf_sim0 = 0.0
+        self.rtf = 0.0
+        self.msg = MachineState()
+        self._apply_timeout()  # start in the safe state
+
+        self.create_timer(1.0, self._publish_diagnostics)
+        if self.lockstep:
+            self.k = 0
+            self.started = False
+            self.pending_cmd: ActuatorCommand | None = None
+            self.pending_env: WorkEnvironment | None = None
+            self.wait_since = 0.0
+            self.last_publish = 0.0
+            self.done = False
+            self.create_timer(0.01, self._lockstep_watch)
+        else:
+            self.last_tick = time.monotonic()
+            self.create_timer(self.tick, self._realtime_tick)
+        self.get_logger().info(
+            f"plant_node ready ({'lockstep' if self.lockstep else 'real time'}, "
+            f"{self.rate_hz:g} Hz tick)"
+        )
+
+    # ------------------------------------------------------------------ inputs
+    def _on_command(self, msg: ActuatorCommand) -> None:
+        if self.lockstep:
+            if not self.started or _stamp_ns(msg.header.stamp) != self._t_ns():
+                return  # answer to another tick (duplicate or late)
+            self.pending_cmd = msg
+            self._lockstep_try_advance()
+            return
+        if self._apply_command(msg):
+            self.last_cmd_wall = time.monotonic()
+
+    def _apply_command(self, msg: ActuatorCommand) -> bool:
+        try:
+            self.plant.set_command(
+                pump_current_a=msg.pump_current_a,
+                pump_current_b=msg.pump_current_b,
+                motor_current=msg.motor_current,
+                engine_speed_request=msg.engine_speed_request,
+                gear_request=int(msg.gear_request),
+                brake_torque_front=msg.brake_torque_front,
+                brake_torque_rear=msg.brake_torque_rear,
+                diff_lock=bool(msg.diff_lock),
+            )
+        except ValueError as exc:
+            self.rejected_commands += 1
+            self.get_logger().warning(
+                f"actuator_command rejected ({self.rejected_commands}): {exc}",
+                throttle_duration_sec=1.0,
+            )
+            return False
+        self.commands += 1
+        if self.cmd_timed_out:
+            self.get_logger().info("actuator_command received: watchdog released")
+        self.cmd_timed_out = False
+        return True
+
+    def _on_environment(self, msg: WorkEnvironment) -> None:
+        if self.lockstep:
+            if not self.started or _stamp_ns(msg.header.stamp) != self._t_ns():
+                # environment ahead of the tick is applied when its tick comes; keep the latest
+                if self.started and _stamp_ns(msg.header.stamp) > self._t_ns():
+                    self.pending_env = msg
+                return
+            self.pending_env = msg
+            self._lockstep_try_advance()
+            return
+        self._apply_environment(msg)
+
+    def _apply_environment(self, msg: WorkEnvironment) -> bool:
+        try:
+            self.plant.set_environment(
+                slope=msg.slope,
+                surface=msg.surface or self.plant.surface,
+                rolling_resistance=msg.rolling_resistance,
+                loading_force=msg.loading_force,
+                payload_mass=msg.payload_mass,
+            )
+        except ValueError as exc:
+            self.rejected_environment += 1
+            self.get_logger().warning(
+                f"work_environment rejected: {exc}", throttle_duration_sec=1.0
+            )
+            return False
+        return True
+
+    def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
+        self.plant.reset()
+        self.plant.set_environment(surface=self.initial_surface, slope=self.initial_slope)
+        self._apply_timeout()
+        if self.lockstep:
+            self.k = 0
+            self.started = False
+        resp.success = True
+        resp.message = "plant reset: at rest at the origin, engine idling, first gear"
+        self.get_logger().info(resp.message)
+        return resp
+
+    def _on_params(self, params: list[Parameter]) -> SetParametersResult:
+        changes = {p.name: p.value for p in params if p.name in SPECS}
+        for p in params:
+            if p.name in NODE_PARAMS:
+                return SetParametersResult(
+                    successful=False, reason=f"'{p.name}' is read-only at run time"
+                )
+        if not changes:
+            return SetParametersResult(successful=True)
+        values = dict(self.plant.params)
+        values.update({k: float(v) for k, v in changes.items()})
+        try:
+            values = validate(values, source="parameter change")
+            packed = pack(values)
+        except (ParameterError, TypeError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        if packed[0] != self.plant.p[0]:
+            return SetParametersResult(
+                successful=False, reason="'sim.step_s' can only be set at start-up"
+            )
+        self.plant.params = values
+        self.plant.p[:] = packed
+        self.get_logger().info(f"physics parameters changed: {changes}")
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ watchdog
+    def _apply_timeout(self) -> None:
+        self.plant.set_command(
+            pump_current_a=0.0,
+            pump_current_b=0.0,
+            motor_current=0.0,
+            engine_speed_request=float(self.plant.p[3]),
+            gear_request=0,
+        )
+        if not self.cmd_timed_out:
+            self.timeouts += 1
+            self.get_logger().warning("actuator_command timeout: solenoid currents set to zero")
+        self.cmd_timed_out = True
+
+    # ------------------------------------------------------------------ real time
+    def _realtime_tick(self) -> None:
+        now = time.monotonic()
+        elapsed = now - self.last_tick
+        self.last_tick = now
+        if elapsed > 1.5 * self.tick:
+            self.overruns += 1
+        if not self.cmd_timed_out and now - self.last_cmd_wall > self.command_timeout:
+            self._apply_timeout()
+        t0 = time.perf_counter()
+        try:
+            self.plant.advance(min(elapsed, self.max_catch_up))
+        except FloatingPointError as exc:  # pragma: no cover - never seen in the envelope
+            self.get_logger().error(f"{exc}; resetting the plant")
+            self.plant.reset()
+        self.kernel_time += time.perf_counter() - t0
+        self.kernel_ticks += 1
+        self.ticks += 1
+        if self.ticks % self.publish_every == 0:
+            self._publish_state(self.get_clock().now().to_msg())
+
+    # ------------------------------------------------------------------ lockstep
+    def _t_ns(self) -> int:
+        return round(self.k * self.tick * 1e9)
+
+    def _stamp(self) -> Any:
+        from builtin_interfaces.msg import Time
+
+        ns = self._t_ns()
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def _lockstep_publish(self) -> None:
+        stamp = self._stamp()
+        assert self.pub_clock is not None
+        self.pub_clock.publish(Clock(clock=stamp))
+        self._publish_state(stamp)
+        self.last_publish = time.monotonic()
+
+    def _lockstep_watch(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        if not self.started:
+            if (
+                self.pub_state.get_subscription_count() >= self.lockstep_min_subs
+                and self.count_publishers(self.sub_cmd.topic_name) > 0
+            ):
+                self.started = True
+                self.wait_since = now
+                self.get_logger().info("lockstep: graph connected, starting at t = 0")
+                self._lockstep_publish()
+            return
+        if now - self.wait_since > self.lockstep_timeout:
+            self.lockstep_timeouts += 1
+            self.get_logger().warning(
+                f"lockstep: no answer for t = {self.k * self.tick:.2f} s within "
+                f"{self.lockstep_timeout} s; going on without it"
+            )
+            self._lockstep_advance(force=True)
+        elif now - self.last_publish > self.lockstep_retry:
+            self._lockstep_publish()  # lost message or late subscriber: ask again
+
+    def _env_expected(self) -> bool:
+        return self.lockstep_wait_env
+
+    def _lockstep_try_advance(self) -> None:
+        if self.pending_cmd is None:
+            return
+        env = self.pending_env
+        if self._env_expected() and (env is None or _stamp_ns(env.header.stamp) != self._t_ns()):
+            return
+        self._lockstep_advance(force=False)
+
+    def _lockstep_advance(self, force: bool) -> None:
+        t_now = self.k * self.tick
+        env = self.pending_env
+        if env is not None and _stamp_ns(env.header.stamp) <= self._t_ns():
+            self._apply_environment(env)
+            self.pending_env = None
+        if self.pending_cmd is not None and self._apply_command(self.pending_cmd):
+            self.last_cmd_sim = t_now
+        self.pending_cmd = None
+        if not self.cmd_timed_out and t_now - self.last_cmd_sim >= self.command_timeout - 1e-9:
+            self._apply_timeout()
+        t0 = time.perf_counter()
+        self.plant.advance(self.tick)
+        self.kernel_time += time.perf_counter() - t0
+        self.kernel_ticks += 1
+        self.ticks += 1
+        self.k += 1
+        self.wait_since = time.monotonic()
+        if self.lockstep_duration > 0.0 and self.k * self.tick >= self.lockstep_duration - 1e-9:
+            self._lockstep_publish()
+            self.done = True
+            self.get_logger().info(f"lockstep: {self.lockstep_duration} s done")
+            raise SystemExit(0)
+        self._lockstep_publish()
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_state(self, stamp: Any) -> None:
+        msg = state_to_msg(self.plant.state(), self.msg)
+        msg.header.stamp = stamp
+        msg.header.frame_id = "base_link"
+        self.pub_state.publish(msg)
+
+    def _publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        sim = self.plant.time
+        dw = now - self.rtf_wall0
+        if dw > 0:
+            self.rtf = (sim - self.rtf_sim0) / dw
+        self.rtf_wall0, self.rtf_sim0 = now, sim
+        st = self.plant.state()
+        ok, warn, error = 0, 1, 2  # DiagnosticStatus levels (bytes in rclpy)
+        level = ok
+        msgs = []
+        if st["engine_stalled"]:
+            level = error
+            msgs.append("engine stalled")
+        if self.cmd_timed_out:
+            level = max(level, warn)
+            msgs.append("command timeout: currents zero")
+        if st["relief_valve_open"]:
+            level = max(level, warn)
+            msgs.append("relief valve open")
+        step_us = self.kernel_time / max(self.kernel_ticks, 1) * 1e6
+        self.kernel_time, self.kernel_ticks = 0.0, 0
+        values = {
+            "sim_time_s": f"{sim:.3f}",
+            "real_time_factor": f"{self.rtf:.3f}",
+            "overruns": str(self.overruns),
+            "tick_cost_us": f"{step_us:.1f}",
+            "engine_stalled": str(st["engine_stalled"]),
+            "relief_valve_open": str(st["relief_valve_open"]),
+            "pressure_override_active": str(st["pressure_override_active"]),
+            "command_timeout": str(self.cmd_timed_out),
+            "command_timeouts": str(self.timeouts),
+            "commands_received": str(self.commands),
+            "rejected_commands": str(self.rejected_commands),
+            "rejected_environment": str(self.rejected_environment),
+            "lockstep_timeouts": str(self.lockstep_timeouts),
+            "energy_balance_error_j": f"{st['energy']['balance_error']:.1f}",
+        }
+        status = DiagnosticStatus(
+            level=bytes([level]),
+            name=f"{self.get_fully_qualified_name()}: plant",
+            message="; ".join(msgs) or "ok",
+            hardware_id="mwm_plant",
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node: PlantNode | None = None
+    code = 0
+    try:
+        node = PlantNode()
+        rclpy.spin(node)
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ParameterError, ValueError) as exc:
+        print(f"plant_node: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

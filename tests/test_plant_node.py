@@ -1,0 +1,161 @@
+"""The real plant_node process: real-time stepping, watchdog, bad commands, namespaces, reset,
+lockstep against the offline library."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator
+
+import pytest
+from helpers.procs import ProcessGroup
+from helpers.ros_probe import RosProbe
+from helpers.workspace import Workspace
+from std_srvs.srv import Trigger
+
+from mwm_plant.physics import Plant
+
+pytestmark = pytest.mark.ros_graph
+
+
+def start_plant(procs: ProcessGroup, workspace: Workspace, ns: str, *params: str):
+    args = [str(workspace.executable("mwm_plant", "plant_node")), "--ros-args", "-r", f"__ns:={ns}"]
+    for p in params:
+        args += ["-p", p]
+    proc = procs.spawn(args, name=f"plant{ns}")
+    proc.wait_for_line("plant_node ready", timeout=60)
+    return proc
+
+
+@pytest.fixture
+def probe(ros_env: dict[str, str]) -> Iterator[RosProbe]:
+    p = RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns="/m1")
+    yield p
+    p.close()
+
+
+def test_real_time_drive_watchdog_and_bad_commands(
+    procs: ProcessGroup, workspace: Workspace, probe: RosProbe
+) -> None:
+    start_plant(procs, workspace, "/m1", "command_timeout_s:=0.1")
+    drive = dict(pump_current_a=0.7, engine_speed_request=2000 * math.pi / 30, gear_request=1)
+    probe.wait_for(lambda: len(probe.states) > 5 and probe.pub_cmd.get_subscription_count() > 0)
+    n0, w0 = len(probe.states), time.monotonic()
+    s0 = probe.states[-1].sim_time
+    probe.spin_for(4.0, action=lambda: probe.publish_command(**drive))
+    st = probe.states[-1]
+    # machine time follows wall time (real-time factor 1)
+    rtf = (st.sim_time - s0) / (time.monotonic() - w0)
+    assert 0.9 < rtf < 1.1
+    assert len(probe.states) - n0 > 300  # 100 Hz
+    assert st.pump_displacement_ratio == pytest.approx((0.7 - 0.35) / 0.47, abs=0.01)
+    assert st.velocity > 0.5 and not st.engine_stalled
+    # NaN and out-of-range commands are rejected and counted; the last good one is kept
+    bad = dict(drive, pump_current_a=float("nan"))
+    probe.spin_for(0.05, action=lambda: probe.publish_command(**bad))
+    probe.spin_for(0.05, action=lambda: probe.publish_command(**dict(drive, motor_current=2.0)))
+    probe.spin_for(1.2, action=lambda: probe.publish_command(**drive))
+    d = probe.last_diag()
+    assert int(d["rejected_commands"]) >= 2
+    assert probe.states[-1].pump_displacement_ratio == pytest.approx(0.745, abs=0.01)
+    assert d["command_timeout"] == "False"
+    # commands stop: within the 0.1 s timeout the currents fall to zero -> pump to neutral
+    t_stop = probe.states[-1].sim_time
+    probe.spin_for(3.0)
+    sts = [s for s in probe.states if s.sim_time > t_stop]
+    assert sts[-1].pump_displacement_ratio == pytest.approx(0.0, abs=1e-3)
+    # the pump starts returning within timeout + one tick (servo rate limit 2/s)
+    decreasing = [s for s in sts if s.pump_displacement_ratio < 0.74]
+    assert decreasing and decreasing[0].sim_time - t_stop < 0.1 + 0.05
+    assert abs(sts[-1].velocity) < 0.05  # the machine comes to rest (HST blocks the motor)
+    probe.spin_for(1.1)
+    assert probe.last_diag()["command_timeout"] == "True"
+
+
+def test_two_machines_side_by_side_and_reset(
+    procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    start_plant(procs, workspace, "/m1")
+    start_plant(procs, workspace, "/m2")
+    dom = int(ros_env["ROS_DOMAIN_ID"])
+    with RosProbe(dom, ns="/m1", name="p1") as p1, RosProbe(dom, ns="/m2", name="p2") as p2:
+        both = lambda: (p1.spin_for(0.01), p2.spin_for(0.01))  # noqa: E731
+        end = time.monotonic() + 30
+        while not (p1.states and p2.states and p1.pub_cmd.get_subscription_count()):
+            both()
+            assert time.monotonic() < end
+        drive = dict(pump_current_a=0.8, engine_speed_request=2200 * math.pi / 30)
+        for _ in range(300):
+            p1.publish_command(**drive)
+            both()
+        assert p1.states[-1].velocity > 0.5
+        assert p2.states[-1].velocity == 0.0 and p2.states[-1].position == 0.0
+        cli = p1.node.create_client(Trigger, "reset")
+        assert cli.wait_for_service(timeout_sec=10)
+        fut = cli.call_async(Trigger.Request())
+        p1.executor.spin_until_future_complete(fut, timeout_sec=10)
+        assert fut.result() is not None and fut.result().success
+        p1.spin_for(0.5)
+        assert p1.states[-1].position == pytest.approx(0.0, abs=1e-9)
+        assert p1.states[-1].sim_time < 1.0
+
+
+def test_lockstep_equals_offline_library(
+    procs: ProcessGroup, workspace: Workspace, probe: RosProbe
+) -> None:
+    """The probe answers each state with a command stamped like it; the result must equal the
+    library run with the same command sequence, bit for bit."""
+    start_plant(procs, workspace, "/m1", "lockstep:=true", "lockstep_retry_s:=0.5")
+
+    def schedule(k: int) -> dict:  # command for tick k (t = k * 10 ms)
+        if k < 200:
+            return dict(pump_current_a=0.8, engine_speed_request=2000 * math.pi / 30)
+        if k < 300:
+            return dict(pump_current_a=0.3, engine_speed_request=2000 * math.pi / 30)
+        return dict(
+            pump_current_a=0.0,
+            engine_speed_request=1000 * math.pi / 30,
+            brake_torque_front=3000.0,
+            brake_torque_rear=3000.0,
+        )
+
+    answered: dict[int, object] = {}
+    seen: list = []
+
+    def on_state() -> None:
+        for s in probe.states[len(seen) :]:
+            seen.append(s)
+            key = s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
+            if key not in answered:  # a repeated state (retry) gets the same answer again
+                cmd = probe.command(**schedule(round(key / 1e7)))
+                cmd.header.stamp = s.header.stamp
+                answered[key] = cmd
+            probe.pub_cmd.publish(answered[key])
+
+    probe.wait_for(lambda: len(answered) >= 400, timeout=120, action=on_state, every=0.001)
+    by_t = {}
+    for s in probe.states:
+        by_t.setdefault(round(s.sim_time * 100), s)
+    # offline
+    pl = Plant()
+    for k in range(399):
+        pl.set_command(
+            **{
+                **dict(
+                    pump_current_a=0.0,
+                    pump_current_b=0.0,
+                    motor_current=0.0,
+                    brake_torque_front=0.0,
+                    brake_torque_rear=0.0,
+                    gear_request=0,
+                ),
+                **schedule(k),
+            }
+        )
+        pl.advance(0.01)
+    live = by_t[399]
+    off = pl.state()
+    assert live.sim_time == pytest.approx(off["sim_time"], abs=1e-9)
+    assert live.position == off["position"] and live.velocity == off["velocity"]
+    assert live.fuel_used == off["fuel_used"]
+    assert off["position"] > 1.0
