@@ -249,7 +249,7 @@ class TestBridgeOnBus:
             proc = subprocess.run(
                 [sys.executable, EXAMPLE, "--interface", bus_config["interface"]]
                 + ["--channel", bus_config["channel"], "--dbc", find_default_dbc()]
-                + ["--profile", "forward:0.6,reverse:0.6,stop:0.4"],
+                + ["--profile", "forward:0.6,reverse:0.6,stop:0.4,forward:0.3"],
                 capture_output=True,
                 text=True,
                 timeout=30,
@@ -269,8 +269,11 @@ class TestBridgeOnBus:
             )
             # after the ECU stopped: safe state (0 mA) within the timeout (+ scheduling slack)
             assert wait_for(lambda: b.bridge.rxcmd["HCMD1"].timed_out, 1.0)
-            t_safe = next(t for t, c in b.commands if t > t_exit - 0.05 and c.pump_current_a == 0.0)
-            assert t_safe - t_exit < 0.030 + 0.1
+            # the ECU exits while commanding forward: first 0 mA command after the last 750 mA
+            t_last = max(t for t, c in b.commands if c.pump_current_a > 0.7)
+            t_safe = min(t for t, c in b.commands if t > t_last and c.pump_current_a == 0.0)
+            assert t_last < t_exit
+            assert 0.025 < t_safe - t_last < 0.030 + 0.1  # 3 missed 10 ms periods
             assert b.bridge.rxcmd["HCMD1"].timeouts >= 1
 
     def test_survives_bus_loss(self, bus_config: dict[str, str], hub: CanHub) -> None:
