@@ -15,6 +15,12 @@ by the read-only parameter ``params_file`` (default: the installed
 invalid.  ``use_sim_time`` is rclpy's: the node clock drives the timers, the state timeout and
 the shift timers.
 
+Lockstep (``lockstep: true``, with ``use_sim_time: true``): for deterministic runs through the
+live graph the node computes once per machine_state(t_k) - when the operator_input stamped t_k
+has arrived too (``lockstep_wait_operator``, default true) - and publishes actuator_command
+stamped t_k; a repeated state (the plant asks again) gets the same command again. No timer runs
+in this mode and the state timeout does not apply: the plant holds the clock.
+
 Safety: before the first MachineState and when none arrived for ``state_timeout_s``, the output
 is the safe state (pump solenoids off, D8 off, hold brakes, engine idle) and diagnostics report
 ERROR "plant state stale".  Operator inputs with NaN/inf or out-of-range values are rejected,
@@ -32,7 +38,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data
 
 from mwm_hst_controller.control import (
     ControllerOutput,
@@ -84,6 +90,10 @@ def feedback_from_msg(msg: MachineState) -> PlantFeedback:
     )
 
 
+def _stamp_ns(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
 class ControllerNode(Node):
     """The HST controller node."""
 
@@ -102,6 +112,29 @@ class ControllerNode(Node):
         )
         path = str(self.get_parameter("params_file").value)
         base, base_node = self._load_file(path)
+        self.declare_parameter(
+            "lockstep",
+            False,
+            ParameterDescriptor(
+                description="deterministic lockstep with plant_node (sim time): "
+                "compute once per machine_state, stamp the command like it",
+                read_only=True,
+            ),
+        )
+        self.declare_parameter(
+            "lockstep_wait_operator",
+            True,
+            ParameterDescriptor(
+                description="lockstep: also wait for operator_input stamped like "
+                "the state (a scenario driver runs)",
+                read_only=True,
+            ),
+        )
+        self.lockstep = bool(self.get_parameter("lockstep").value)
+        self.lockstep_wait_operator = bool(self.get_parameter("lockstep_wait_operator").value)
+        self._ls_states: dict[int, MachineState] = {}
+        self._ls_ops: dict[int, OperatorCommand] = {}
+        self._ls_done: dict[int, ActuatorCommand] = {}
 
         # 2. declare everything; command-line / --params-file overrides win over the file
         # dynamic typing: an integer (1600) is accepted for a float parameter; the values are
@@ -117,7 +150,9 @@ class ControllerNode(Node):
             k: self.get_parameter(k).value for k in node_params_to_flat(base_node)
         }
         params = params_from_flat(self._control_flat)  # ValueError -> main() reports and exits
-        self._warn_unknown_overrides(set(declared) | {"params_file", "use_sim_time"})
+        self._warn_unknown_overrides(
+            set(declared) | {"params_file", "use_sim_time", "lockstep", "lockstep_wait_operator"}
+        )
         self.node_params = node_params_from_flat(self._node_flat)
         self._pending: tuple[ControllerParams, NodeParams] | None = None
         self._pending_flat: tuple[dict[str, Any], dict[str, Any]] = ({}, {})
@@ -145,13 +180,24 @@ class ControllerNode(Node):
             ControllerStatus, "controller_status", QoSProfile(depth=10)
         )
         self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", QoSProfile(depth=10))
+        reliable = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE)
         self.create_subscription(
-            OperatorInput, "operator_input", self._on_operator, QoSProfile(depth=10)
+            OperatorInput,
+            "operator_input",
+            self._on_operator,
+            reliable if self.lockstep else QoSProfile(depth=10),
         )
         self.create_subscription(
-            MachineState, "machine_state", self._on_state, qos_profile_sensor_data
+            MachineState,
+            "machine_state",
+            self._on_state,
+            reliable if self.lockstep else qos_profile_sensor_data,
         )
-        self._timer = self.create_timer(1.0 / self.node_params.rate_hz, self._tick)
+        if self.lockstep:
+            self._pub_cmd = self.create_publisher(ActuatorCommand, "actuator_command", reliable)
+        self._timer = (
+            None if self.lockstep else self.create_timer(1.0 / self.node_params.rate_hz, self._tick)
+        )
         self._status_timer = self.create_timer(
             1.0 / self.node_params.status_rate_hz, self._publish_status
         )
@@ -216,7 +262,7 @@ class ControllerNode(Node):
         self.controller.set_params(new)
         old = self.node_params
         self.node_params = new_node
-        if new_node.rate_hz != old.rate_hz:
+        if new_node.rate_hz != old.rate_hz and self._timer is not None:
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(1.0 / new_node.rate_hz, self._tick)
         if new_node.status_rate_hz != old.status_rate_hz:
@@ -245,10 +291,52 @@ class ControllerNode(Node):
             return
         self._op = op
         self._op_received = True
+        if self.lockstep:
+            key = _stamp_ns(msg)
+            self._ls_ops[key] = op
+            self._lockstep_try(key)
 
     def _on_state(self, msg: MachineState) -> None:
         self._state = msg
         self._state_t = self._now()
+        if self.lockstep:
+            key = _stamp_ns(msg)
+            done = self._ls_done.get(key)
+            if done is not None:  # the plant asks again: same answer
+                self._pub_cmd.publish(done)
+                return
+            self._ls_states[key] = msg
+            self._lockstep_try(key)
+
+    def _lockstep_try(self, key: int) -> None:
+        state = self._ls_states.get(key)
+        if state is None or key in self._ls_done:
+            return
+        op = self._ls_ops.get(key)
+        if op is None:
+            if self.lockstep_wait_operator:
+                return
+            op = self._op
+        self._stale = False
+        try:
+            out = self.controller.update(key * 1e-9, op, feedback_from_msg(state))
+            self._invalid_state = out.safe_state
+        except Exception as e:  # noqa: BLE001 - never crash the control loop
+            self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
+            out = self.controller.safe_output(stale=False)
+            self._invalid_state = True
+        self._out = out
+        if out.shift_event:
+            self._last_shift_event = out.shift_event
+            self.get_logger().info(f"gear: {out.shift_event} -> {out.gear_request}")
+        self._ticks += 1
+        msg = self._command_msg(out)
+        msg.header.stamp = state.header.stamp
+        self._pub_cmd.publish(msg)
+        self._ls_done[key] = msg
+        for d in (self._ls_states, self._ls_ops, self._ls_done):
+            for k in [k for k in d if k < key - 50_000_000]:  # keep the last few ticks
+                del d[k]
 
     # -- control step --------------------------------------------------------------------------
 
@@ -277,8 +365,13 @@ class ControllerNode(Node):
             self._last_shift_event = out.shift_event
             self.get_logger().info(f"gear: {out.shift_event} -> {out.gear_request}")
         self._ticks += 1
-        msg = ActuatorCommand()
+        msg = self._command_msg(out)
         msg.header.stamp = self.get_clock().now().to_msg()
+        self._pub_cmd.publish(msg)
+
+    @staticmethod
+    def _command_msg(out: ControllerOutput) -> ActuatorCommand:
+        msg = ActuatorCommand()
         msg.pump_current_a = out.pump_current_a
         msg.pump_current_b = out.pump_current_b
         msg.motor_current = out.motor_current
@@ -287,7 +380,7 @@ class ControllerNode(Node):
         msg.brake_torque_front = out.brake_torque_front
         msg.brake_torque_rear = out.brake_torque_rear
         msg.diff_lock = bool(out.diff_lock)
-        self._pub_cmd.publish(msg)
+        return msg
 
     # -- status and diagnostics ----------------------------------------------------------------
 
