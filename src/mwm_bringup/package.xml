@@ -16,6 +16,10 @@
   <exec_depend>mwm_plant</exec_depend>
   <exec_depend>mwm_hst_controller</exec_depend>
   <exec_depend>mwm_can_bridge</exec_depend>
+  <exec_depend>mwm_cycles</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>

@@ -15,7 +15,9 @@ package_name = "mwm_bringup"
 # Add one line per executable:
 #     "<executable> = <python module>:<function>",
 console_scripts: list[str] = [
-    # "<executable> = <package>.<module>:<function>",
+    "recorder_node = mwm_bringup.recorder_node:main",
+    "mwm-graph = mwm_bringup.run:main",
+    "mwm-analyze = mwm_bringup.analysis:main",
 ]
 
 
@@ -27,6 +29,7 @@ def package_files(pattern: str) -> list[str]:
 data_files = [
     ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
     (f"share/{package_name}", ["package.xml"]),
+    ("bin", package_files("bin/*")),
     (f"share/{package_name}/config", package_files("config/*.yaml")),
     (f"share/{package_name}/launch", package_files("launch/*")),
 ]

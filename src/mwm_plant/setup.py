@@ -28,6 +28,7 @@ def package_files(pattern: str) -> list[str]:
 data_files = [
     ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
     (f"share/{package_name}", ["package.xml"]),
+    ("bin", package_files("bin/*")),
     (f"share/{package_name}/config", package_files("mwm_plant/config/*.yaml")),
 ]
 

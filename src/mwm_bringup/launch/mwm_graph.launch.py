@@ -1,0 +1,77 @@
+"""ros2 launch mwm_bringup mwm_graph.launch.py [scenario:=mode_b] [drive_mode:=optimal] ...
+
+The emulator's node graph for one machine: plant_node, controller_node (or the CAN bridge in
+ECU mode with controller:=can), the scenario driver and the recorder. The node list and every
+parameter come from mwm_bringup.graph, the same description `mwm-graph` starts as processes.
+
+Arguments: namespace, scenario ('' = no driver), drive_mode (normal | optimal | '' = scenario's),
+lockstep (true: deterministic sim time; false: real time), controller (node | can),
+plant_params, controller_params, can_params (parameter files), record (rosbag2 folder, '' = off),
+summary_file. With a scenario, the launch shuts down when the driver exits.
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+from mwm_bringup.graph import GraphConfig, graph_nodes
+
+ARGS = {
+    "namespace": ("", "namespace of this machine's nodes, e.g. /machine2"),
+    "scenario": ("mode_b", "scenario name or file; '' = no driver"),
+    "drive_mode": ("", "normal | optimal | '' (as the scenario says)"),
+    "lockstep": ("true", "true: deterministic sim-time lockstep; false: real time"),
+    "controller": ("node", "node: controller_node; can: CAN bridge, an ECU on the bus drives"),
+    "plant_params": ("", "plant parameter file ('' = packaged defaults)"),
+    "controller_params": ("", "controller parameter file ('' = packaged defaults)"),
+    "can_params": ("", "CAN bridge parameter file ('' = packaged defaults)"),
+    "record": ("", "rosbag2 folder to record into ('' = no recording)"),
+    "summary_file": ("", "the driver writes its summary JSON here"),
+}
+
+
+def _nodes(context, *_args, **_kwargs):
+    v = {k: LaunchConfiguration(k).perform(context) for k in ARGS}
+    cfg = GraphConfig(
+        namespace=v["namespace"],
+        scenario=v["scenario"],
+        drive_mode=v["drive_mode"],
+        lockstep=v["lockstep"].lower() in ("true", "1", "yes"),
+        controller=v["controller"],
+        plant_params=v["plant_params"],
+        controller_params=v["controller_params"],
+        can_params=v["can_params"],
+        record=v["record"],
+        summary_file=v["summary_file"],
+    )
+    actions = []
+    for spec in graph_nodes(cfg):
+        node = Node(
+            package=spec.package,
+            executable=spec.executable,
+            name=spec.name,
+            namespace=cfg.namespace or None,
+            parameters=[spec.parameters],
+            output="screen",
+        )
+        actions.append(node)
+        if spec.name == "driver_node":
+            actions.append(
+                RegisterEventHandler(
+                    OnProcessExit(
+                        target_action=node,
+                        on_exit=[EmitEvent(event=Shutdown(reason="scenario done"))],
+                    )
+                )
+            )
+    return actions
+
+
+def generate_launch_description() -> LaunchDescription:
+    return LaunchDescription(
+        [DeclareLaunchArgument(k, default_value=d, description=doc) for k, (d, doc) in ARGS.items()]
+        + [OpaqueFunction(function=_nodes)]
+    )
