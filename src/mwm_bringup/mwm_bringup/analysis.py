@@ -116,8 +116,10 @@ def format_summary(s: dict[str, Any]) -> str:
         f"fuel used        {s['fuel_l']:.4f} l",
         f"cycle time       {s['cycle_time_s']:.2f} s",
         f"distance         {s['distance_m']:.2f} m",
-        f"max speed        {s['max_speed_m_s']:.2f} m/s, engine {s['max_engine_speed_rpm']:.0f} rpm",
-        f"max pressures    A {s['max_pressure_a_bar']:.0f} bar, B {s['max_pressure_b_bar']:.0f} bar",
+        f"max speed        {s['max_speed_m_s']:.2f} m/s, "
+        f"engine {s['max_engine_speed_rpm']:.0f} rpm",
+        f"max pressures    A {s['max_pressure_a_bar']:.0f} bar, "
+        f"B {s['max_pressure_b_bar']:.0f} bar",
         "time in gear     " + ", ".join(f"{k}: {v:.1f} s" for k, v in s["time_in_gear_s"].items()),
         f"recording        {s['state_messages']} states every {s['state_tick_s'] * 1e3:.1f} ms, "
         f"{s['state_gaps']} gaps",

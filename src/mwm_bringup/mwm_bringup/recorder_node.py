@@ -88,7 +88,6 @@ class RecorderNode(Node):
             name = sub.topic_name
             conn = self.writer.add_connection(name, msgtype, typestore=self.ts)
             self.counts[name] = 0
-            sub.handle  # keep
             self._bind(sub, conn, name)
         self.get_logger().info(f"recorder_node ready: recording {len(topics)} topics to {out}")
 
