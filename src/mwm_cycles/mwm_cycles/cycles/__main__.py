@@ -1,0 +1,7 @@
+"""`python -m mwm_cycles.cycles ...` = `mwm-sim ...`."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,318 @@
+"""Offline closed loop: scenario driver + HstController + Plant at 100 Hz, recorded.
+
+Per 10 ms tick, in the order of the live graph's lockstep contract (so that a lockstep run
+through the ROS graph gives the same result):
+
+1. read the plant state at t_k;
+2. the scenario driver computes the operator input and the work environment from that state;
+3. ``plant.set_environment(env)``;
+4. ``controller.update(t_k, operator input, feedback(state))``;
+5. ``plant.set_command(...)``, ``plant.advance(0.01)``.
+
+The run ends when the scenario is done (completed, or failed: engine stalled / time limit). The
+recorded time series has one row per tick: ``t`` (since the scenario start), every
+MachineState field (the energy balance flattened as ``energy_*``), the operator input
+(``op_*``), the work environment sent (``env_*``), the controller's actuator command
+(``cmd_*``) and status (``ctl_*``), and the driver's ``route_s``, ``segment``, ``phase`` and
+``target_speed``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mwm_hst_controller.control import (
+    ControllerParams,
+    HstController,
+    OperatorCommand,
+    PlantFeedback,
+    validate_operator,
+)
+from mwm_hst_controller.control.params import (
+    flatten,
+    params_from_flat,
+    params_to_flat,
+    split_flat,
+)
+from mwm_plant.physics import Plant, load_params
+from mwm_plant.physics.params import SPECS as PLANT_SPECS
+
+from .metrics import summarize
+from .operator import ScenarioDriver, StopRecord
+from .scenario import Scenario
+
+DT = 0.01  # controller / operator period [s] (100 Hz)
+
+ProgressFn = Callable[[float, float], None]
+"""``progress(t, time_limit)`` called about once per simulated second."""
+
+
+# ---------------------------------------------------------------------------------------------
+# machine configuration: parameter files and overrides (picklable, for process pools / Dask)
+# ---------------------------------------------------------------------------------------------
+
+
+def classify_param_file(path: str | Path) -> set[str]:
+    """Which node sections a ROS 2 parameter file holds: {'plant'}, {'controller'} or both."""
+    try:
+        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read parameter file: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML: {exc}") from None
+    if not isinstance(doc, Mapping):
+        raise ValueError(f"{path}: a parameter file must be a mapping")
+    kinds = set()
+    for key in doc:
+        name = str(key).rsplit("/", 1)[-1]
+        if name == "plant_node":
+            kinds.add("plant")
+        elif name == "controller_node":
+            kinds.add("controller")
+    if not kinds:
+        raise ValueError(
+            f"{path}: no 'plant_node' or 'controller_node' section (ROS 2 parameter file layout)"
+        )
+    return kinds
+
+
+def split_overrides(overrides: Mapping[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    """Split ``{"optimal.n_ps_rpm": 1200, "plant.body.mass_kg": 7500}`` into (plant, controller).
+
+    A key may carry the prefix ``plant.`` or ``controller.``; without it, controller keys are
+    tried first, then the plant's. Unknown keys raise ValueError.
+    """
+    ctl_keys = set(params_to_flat(ControllerParams()))
+    plant: dict[str, float] = {}
+    ctl: dict[str, float] = {}
+    for key, value in overrides.items():
+        if key.startswith("plant."):
+            k = key[len("plant.") :]
+            if k not in PLANT_SPECS:
+                raise ValueError(f"unknown plant parameter '{k}'")
+            plant[k] = float(value)
+        elif key.startswith("controller."):
+            k = key[len("controller.") :]
+            if k not in ctl_keys:
+                raise ValueError(f"unknown controller parameter '{k}'")
+            ctl[k] = float(value)
+        elif key in ctl_keys:
+            ctl[key] = float(value)
+        elif key in PLANT_SPECS:
+            plant[key] = float(value)
+        else:
+            raise ValueError(
+                f"unknown parameter '{key}' (neither a controller key like 'optimal.n_ps_rpm' "
+                "nor a plant key like 'engine.max_power_kw')"
+            )
+    return plant, ctl
+
+
+def parameter_value(key: str, config: MachineConfig | None = None) -> float:
+    """The value a parameter has in ``config`` (default: the default machine)."""
+    cfg = config or MachineConfig()
+    plant, ctl = split_overrides({key: 0.0})
+    if ctl:
+        k = next(iter(ctl))
+        return params_to_flat(cfg.controller_params())[k]
+    k = next(iter(plant))
+    return float(cfg.plant_params()[k])
+
+
+@dataclass(frozen=True)
+class MachineConfig:
+    """Plant and controller parameter files plus dotted overrides."""
+
+    param_files: tuple[str, ...] = ()
+    overrides: tuple[tuple[str, float], ...] = ()
+
+    def with_overrides(self, values: Mapping[str, float]) -> MachineConfig:
+        """A copy with more overrides (keys canonicalised to ``plant.*`` / ``controller.*``)."""
+        merged = dict(self.overrides)
+        plant, ctl = split_overrides(values)
+        merged.update({f"plant.{k}": v for k, v in plant.items()})
+        merged.update({f"controller.{k}": v for k, v in ctl.items()})
+        return MachineConfig(self.param_files, tuple(sorted(merged.items())))
+
+    def resolved(self) -> MachineConfig:
+        """The same machine without files: every plant and controller value as an override,
+        so that a worker process (or a Dask worker on another host) needs no parameter files."""
+        values: dict[str, float] = {f"plant.{k}": float(v) for k, v in self.plant_params().items()}
+        values.update(
+            {f"controller.{k}": v for k, v in params_to_flat(self.controller_params()).items()}
+        )
+        return MachineConfig((), tuple(sorted(values.items())))
+
+    def _files(self, kind: str) -> list[str]:
+        return [f for f in self.param_files if kind in classify_param_file(f)]
+
+    def plant_params(self) -> dict[str, float]:
+        plant, _ = split_overrides(dict(self.overrides))
+        return load_params(*self._files("plant"), overrides=plant or None)
+
+    def controller_params(self) -> ControllerParams:
+        flat: dict[str, Any] = {}
+        for f in self._files("controller"):
+            flat.update(_controller_section(f))
+        _, ctl_over = split_overrides(dict(self.overrides))
+        flat.update(ctl_over)
+        return params_from_flat(flat, allow_missing=True)
+
+
+def _controller_section(path: str) -> dict[str, Any]:
+    """The control keys (dotted) of a file's controller_node section, validated."""
+    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    for key, section in doc.items():
+        if str(key).rsplit("/", 1)[-1] == "controller_node":
+            if not isinstance(section, Mapping) or "ros__parameters" not in section:
+                raise ValueError(f"{path}: 'controller_node' needs a 'ros__parameters' mapping")
+            control, _ = split_flat(flatten(section["ros__parameters"]))
+            try:
+                params_from_flat(control, allow_missing=True)
+            except ValueError as exc:
+                raise ValueError(f"{path}: {exc}") from None
+            return control
+    return {}
+
+
+# ---------------------------------------------------------------------------------------------
+# the run
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    drive_mode: str
+    status: str
+    columns: dict[str, list[Any]]
+    stops: list[StopRecord]
+    summary: dict[str, Any]
+    wall_s: float
+    config: MachineConfig = field(default_factory=MachineConfig)
+
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    def frame(self) -> Any:
+        """The time series as a pandas DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
+
+
+class _Recorder:
+    """Row values in a list per tick (the key order is fixed by the first row); columns at the
+    end. Cheaper than a dict per row."""
+
+    def __init__(self) -> None:
+        self.keys: list[str] = []
+        self.rows: list[list[Any]] = []
+
+    def add(self, st: Mapping[str, Any], step: Any, out: Any) -> None:
+        energy = st["energy"]
+        op = vars(step.op)
+        env = vars(step.env)
+        cmd = out.command_kwargs() if out is not None else {}
+        status = vars(out.status) if out is not None else {}
+        if not self.rows:
+            self.keys = (
+                ["t"]
+                + [k for k in st if k != "energy"]
+                + [f"energy_{k}" for k in energy]
+                + [f"op_{k}" for k in op]
+                + [f"env_{k}" for k in env]
+                + [f"cmd_{k}" for k in cmd]
+                + [f"ctl_{k}" for k in status]
+                + (["ctl_hold_brake_active", "ctl_direction_change_pending"] if out else [])
+                + ["route_s", "segment", "phase", "target_speed"]
+            )
+        row = [step.t]
+        row += [v for k, v in st.items() if k != "energy"]
+        row += energy.values()
+        row += op.values()
+        row += env.values()
+        row += cmd.values()
+        row += status.values()
+        if out is not None:
+            row += [out.hold_brake_active, out.direction_change_pending]
+        row += [step.route_s, step.segment, step.phase, step.target_speed]
+        if len(row) != len(self.keys):
+            raise RuntimeError("recorder: the row layout changed during the run")
+        self.rows.append(row)
+
+    @property
+    def columns(self) -> dict[str, list[Any]]:
+        if not self.rows:
+            return {}
+        cols = zip(*self.rows, strict=True)
+        return {k: list(c) for k, c in zip(self.keys, cols, strict=True)}
+
+
+def run_scenario(
+    scenario: Scenario,
+    drive_mode: str | None = None,
+    config: MachineConfig | None = None,
+    *,
+    record: bool = True,
+    progress: ProgressFn | None = None,
+) -> RunResult:
+    """Run ``scenario`` offline in ``drive_mode`` (default: the scenario's) on the machine of
+    ``config`` (default: the packaged plant and controller parameters)."""
+    t_wall = time.perf_counter()
+    scenario = scenario.with_drive_mode(drive_mode)
+    cfg = config or MachineConfig()
+    plant = Plant(cfg.plant_params())
+    controller = HstController(cfg.controller_params())
+    driver = ScenarioDriver(scenario, dt=DT)
+    rec = _Recorder()
+    first: dict[str, Any] | None = None
+    last: dict[str, Any] | None = None
+    k = 0
+    out = None
+    next_report = 1.0
+    while True:
+        t = k * DT
+        st = plant.state()
+        if first is None:
+            first = st
+        step = driver.step(t, st)
+        if step.done:
+            last = st
+            if record:
+                rec.add(st, step, out)
+            break
+        plant.set_environment(**step.env.as_dict())
+        op = OperatorCommand(**step.op.as_dict())
+        validate_operator(op)
+        out = controller.update(t, op, PlantFeedback.from_state(st))
+        plant.set_command(**out.command_kwargs())
+        if record:
+            rec.add(st, step, out)
+        plant.advance(DT)
+        k += 1
+        if progress is not None and step.t >= next_report:
+            progress(step.t, scenario.time_limit_s)
+            next_report += 1.0
+    assert first is not None and last is not None
+    columns = rec.columns
+    summary = summarize(scenario, driver.status, first, last, columns, driver.stops)
+    wall = time.perf_counter() - t_wall
+    summary["wall_time_s"] = wall
+    return RunResult(
+        scenario, scenario.drive_mode, driver.status, columns, driver.stops, summary, wall, cfg
+    )
+
+
+def run_many(
+    jobs: Sequence[tuple[Scenario, str | None, MachineConfig | None]],
+) -> list[RunResult]:
+    """Run several jobs one after the other (see study.py for parallel runs)."""
+    return [run_scenario(s, m, c) for s, m, c in jobs]

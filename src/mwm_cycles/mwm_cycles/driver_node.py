@@ -1,0 +1,5 @@
+"""Placeholder (written next)."""
+
+
+def main() -> None:
+    raise SystemExit(0)

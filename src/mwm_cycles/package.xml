@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>mwm_cycles</name>
+  <version>0.1.0</version>
+  <description>Working-cycle tooling of the telehandler emulator: scenario files (the thesis' test catalogue of chapter 6), a human operator model, the offline closed-loop runner with metrics and plots, parameter sweeps and optimisation (mwm-sim), and a live scenario driver node.</description>
+  <maintainer email="mwm-hil@example.com">mwm-hil maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>mwm_interfaces</exec_depend>
+  <exec_depend>mwm_plant</exec_depend>
+  <exec_depend>mwm_hst_controller</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- optional: the Dask cluster option of mwm-sim sweep/optimize -->
+  <exec_depend>python3-distributed</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
