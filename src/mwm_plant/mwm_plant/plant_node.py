@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections import deque
 from typing import Any
 
 import rclpy
@@ -180,6 +181,7 @@ class PlantNode(Node):
         self.cmd_timed_out = True  # nothing received yet
         self.last_cmd_wall = -math.inf
         self.last_cmd_sim = -math.inf
+        self.periods: deque[float] = deque(maxlen=6000)  # tick periods of the last minute [s]
         self.kernel_time = 0.0
         self.kernel_ticks = 0
         self.rtf_wall0 = time.monotonic()
@@ -327,6 +329,7 @@ class PlantNode(Node):
         now = time.monotonic()
         elapsed = now - self.last_tick
         self.last_tick = now
+        self.periods.append(elapsed)
         if elapsed > 1.5 * self.tick:
             self.overruns += 1
         if not self.cmd_timed_out and now - self.last_cmd_wall > self.command_timeout:
@@ -449,8 +452,14 @@ class PlantNode(Node):
             msgs.append("relief valve open")
         step_us = self.kernel_time / max(self.kernel_ticks, 1) * 1e6
         self.kernel_time, self.kernel_ticks = 0.0, 0
+        per = sorted(self.periods)
+        p50 = per[len(per) // 2] if per else 0.0
+        p99 = per[min(len(per) - 1, int(0.99 * len(per)))] if per else 0.0
         values = {
             "sim_time_s": f"{sim:.3f}",
+            "tick_period_p50_ms": f"{p50 * 1e3:.3f}",
+            "tick_period_p99_ms": f"{p99 * 1e3:.3f}",
+            "tick_period_max_ms": f"{(per[-1] if per else 0.0) * 1e3:.3f}",
             "real_time_factor": f"{self.rtf:.3f}",
             "overruns": str(self.overruns),
             "tick_cost_us": f"{step_us:.1f}",
