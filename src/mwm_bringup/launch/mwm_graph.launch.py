@@ -54,7 +54,7 @@ def _nodes(context, *_args, **_kwargs):
             executable=spec.executable,
             name=spec.name,
             namespace=cfg.namespace or None,
-            parameters=[spec.parameters],
+            parameters=[*spec.param_files, spec.parameters],
             output="screen",
         )
         actions.append(node)

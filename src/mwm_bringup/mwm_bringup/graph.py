@@ -20,12 +20,15 @@ class NodeSpec:
     executable: str
     name: str
     parameters: dict[str, Any] = field(default_factory=dict)
+    param_files: tuple[str, ...] = ()  # ROS parameter files (--params-file), before parameters
 
     def ros_args(self, namespace: str) -> list[str]:
         """Command-line arguments of ``ros2 run package executable`` for this node."""
         args = ["--ros-args", "-r", f"__node:={self.name}"]
         if namespace:
             args += ["-r", f"__ns:={namespace}"]
+        for f in self.param_files:
+            args += ["--params-file", f]
         for k, v in self.parameters.items():
             args += ["-p", f"{k}:={_param_literal(v)}"]
         return args
@@ -84,10 +87,10 @@ def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
             ctl["params_file"] = cfg.controller_params
         nodes.append(NodeSpec("mwm_hst_controller", "controller_node", "controller_node", ctl))
     else:
-        can: dict[str, Any] = {"mode": "ecu"}
-        if cfg.can_params:
-            can["params_file"] = cfg.can_params
-        nodes.append(NodeSpec("mwm_can_bridge", "can_bridge_node", "can_bridge_node", can))
+        files = (cfg.can_params,) if cfg.can_params else ()
+        nodes.append(
+            NodeSpec("mwm_can_bridge", "can_bridge_node", "can_bridge_node", {"mode": "ecu"}, files)
+        )
     if cfg.scenario:
         drv: dict[str, Any] = {**sim, "scenario": cfg.scenario, "lockstep": cfg.lockstep}
         if cfg.drive_mode:

@@ -156,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", default="node", choices=["node", "can"])
     ap.add_argument("--plant-params", default="")
     ap.add_argument("--controller-params", default="")
+    ap.add_argument("--can-params", default="", help="CAN bridge ROS parameter file")
     ap.add_argument("--record", default="", help="rosbag2 (MCAP) folder to record into")
     ap.add_argument("--summary-file", default="")
     ap.add_argument("--log-dir", default="", help="write each node's output to DIR/<node>.log")
@@ -173,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             controller=a.controller,
             plant_params=a.plant_params,
             controller_params=a.controller_params,
+            can_params=a.can_params,
             record=a.record,
             summary_file=a.summary_file,
         )

@@ -1,0 +1,70 @@
+"""The graph description shared by the launch file and mwm-graph."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from mwm_bringup.graph import GraphConfig, graph_nodes
+
+LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "mwm_graph.launch.py"
+
+
+def names(cfg: GraphConfig) -> list[str]:
+    return [n.name for n in graph_nodes(cfg)]
+
+
+def test_default_graph_is_lockstep_mode_b() -> None:
+    nodes = {n.name: n for n in graph_nodes(GraphConfig())}
+    assert list(nodes) == ["plant_node", "controller_node", "driver_node"]
+    assert nodes["plant_node"].parameters == {
+        "lockstep": True,
+        "lockstep_min_subscribers": 2,
+        "lockstep_wait_environment": True,
+    }
+    assert nodes["controller_node"].parameters["use_sim_time"] is True
+    assert nodes["controller_node"].parameters["lockstep_wait_operator"] is True
+    assert nodes["driver_node"].parameters["scenario"] == "mode_b"
+
+
+def test_recorder_counts_as_subscriber_and_args() -> None:
+    cfg = GraphConfig(
+        record="/tmp/x", drive_mode="optimal", namespace="/m2", plant_params="/p.yaml"
+    )
+    nodes = {n.name: n for n in graph_nodes(cfg)}
+    assert nodes["plant_node"].parameters["lockstep_min_subscribers"] == 3
+    assert nodes["driver_node"].parameters["drive_mode"] == "optimal"
+    args = nodes["plant_node"].ros_args(cfg.namespace)
+    assert args[:5] == ["--ros-args", "-r", "__node:=plant_node", "-r", "__ns:=/m2"]
+    assert "params_file:=/p.yaml" in args and "lockstep:=true" in args
+
+
+def test_real_time_and_can_bridge() -> None:
+    cfg = GraphConfig(lockstep=False, controller="can", can_params="/c.yaml", scenario="")
+    nodes = graph_nodes(cfg)
+    assert [n.name for n in nodes] == ["plant_node", "can_bridge_node"]
+    assert nodes[0].parameters == {"lockstep": False}
+    assert nodes[1].ros_args("")[-4:] == ["--params-file", "/c.yaml", "-p", "mode:=ecu"]
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [dict(drive_mode="eco"), dict(controller="ecu"), dict(controller="can", lockstep=True)],
+)
+def test_bad_config_rejected(kwargs: dict) -> None:
+    with pytest.raises(ValueError):
+        GraphConfig(**kwargs)
+
+
+def test_launch_file_declares_every_config_field() -> None:
+    tree = ast.parse(LAUNCH.read_text())
+    args = next(
+        n
+        for n in tree.body
+        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "ARGS"
+    )
+    keys = {k.value for k in args.value.keys}  # type: ignore[union-attr]
+    fields = set(GraphConfig.__dataclass_fields__)
+    assert keys == fields
