@@ -177,6 +177,7 @@ class ScenarioDriver:
     _p: _Progress = field(default_factory=_Progress)
     _h: _Hands = field(default_factory=_Hands)
     _last: DriverStep | None = None
+    _t_prev: float | None = None
     status: str = "running"
 
     @property
@@ -221,6 +222,10 @@ class ScenarioDriver:
             self.d0 = view.distance
             self._p.seg_d0 = view.distance
         t = t_abs - self.t0
+        # the integrators use the machine time since the last step (nominally 1/rate)
+        if self._t_prev is not None and 0.0 < t - self._t_prev <= 0.1:
+            self.dt = t - self._t_prev
+        self._t_prev = t
         segs = self.scenario.segments
         if self.done:
             return self._finished(t, view)

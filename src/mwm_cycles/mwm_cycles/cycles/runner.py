@@ -49,6 +49,20 @@ from .scenario import Scenario
 
 DT = 0.01  # controller / operator period [s] (100 Hz)
 
+
+def tick_time(k: int, dt: float = DT) -> float:
+    """Machine time of tick k [s] as the lockstep graph sees it: the plant stamps tick k with
+    the integer nanoseconds ``round(k * dt * 1e9)``, the controller and the driver node turn a
+    stamp into ``ns * 1e-9``. The offline runner passes these very floats to the controller and
+    the driver, so that a lockstep run through the graph is the same run bit for bit."""
+    return stamp_seconds(0, round(k * dt * 1e9))
+
+
+def stamp_seconds(sec: int, nanosec: int) -> float:
+    """A ROS time stamp in seconds: integer nanoseconds times 1e-9 (as controller_node does)."""
+    return (int(sec) * 1_000_000_000 + int(nanosec)) * 1e-9
+
+
 ProgressFn = Callable[[float, float], None]
 """``progress(t, time_limit)`` called about once per simulated second."""
 
@@ -208,7 +222,7 @@ class RunResult:
         return pd.DataFrame(self.columns)
 
 
-class _Recorder:
+class Recorder:
     """Row values in a list per tick (the key order is fixed by the first row); columns at the
     end. Cheaper than a dict per row."""
 
@@ -272,14 +286,14 @@ def run_scenario(
     plant = Plant(cfg.plant_params())
     controller = HstController(cfg.controller_params())
     driver = ScenarioDriver(scenario, dt=DT)
-    rec = _Recorder()
+    rec = Recorder()
     first: dict[str, Any] | None = None
     last: dict[str, Any] | None = None
     k = 0
     out = None
     next_report = 1.0
     while True:
-        t = k * DT
+        t = tick_time(k)
         st = plant.state()
         if first is None:
             first = st
