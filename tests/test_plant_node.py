@@ -98,6 +98,19 @@ def test_two_machines_side_by_side_and_reset(
         p1.spin_for(0.5)
         assert p1.states[-1].position == pytest.approx(0.0, abs=1e-9)
         assert p1.states[-1].sim_time < 1.0
+        # place machine 2 on a slope with a payload at run time; a bad surface is refused
+        res = p2.set_params(
+            "plant_node", {"environment.slope_rad": 0.1, "environment.payload_kg": 400.0}
+        )
+        assert all(r.successful for r in res)
+        res = p2.set_params("plant_node", {"environment.surface": "lava"})
+        assert not res[0].successful and "lava" in res[0].reason
+        res = p2.set_params("plant_node", {"actuators.pcor_start_pressure_bar": 450.0})
+        assert not res[0].successful
+        p2.spin_for(0.5)
+        assert p2.states[-1].slope == pytest.approx(0.1)
+        assert p2.states[-1].total_mass == pytest.approx(7400.0)
+        assert p1.states[-1].slope == 0.0
 
 
 def test_lockstep_equals_offline_library(

@@ -105,6 +105,23 @@ class RosProbe:
     def publish_command(self, **fields: Any) -> None:
         self.pub_cmd.publish(self.command(**fields))
 
+    def set_params(self, node: str, values: dict[str, Any], timeout: float = 10.0) -> list[Any]:
+        """ros2 param set for node (relative to the probe's namespace); returns the results."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        cli = self.node.create_client(SetParameters, f"{node}/set_parameters")
+        if not cli.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{node}/set_parameters not available")
+        req = SetParameters.Request()
+        req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+        fut = cli.call_async(req)
+        self.executor.spin_until_future_complete(fut, timeout_sec=timeout)
+        res = fut.result()
+        if res is None:
+            raise TimeoutError("no answer from set_parameters")
+        return list(res.results)
+
     def last_diag(self, name_part: str = "plant") -> dict[str, str]:
         for arr in reversed(self.diags):
             d = diag_values(arr, name_part)

@@ -73,8 +73,15 @@ NODE_PARAMS: dict[str, tuple[Any, str]] = {
     ),
     "lockstep_duration_s": (0.0, "lockstep: stop (exit 0) after this machine time; 0 = never"),
     "max_catch_up_s": (0.5, "real time: longest wall gap advanced in one tick (rest dropped)"),
-    "initial_surface": (DEFAULT_TERRAIN, "terrain at start-up and after reset"),
-    "initial_slope_rad": (0.0, "slope at start-up and after reset [rad]"),
+}
+
+# run-time settable environment (ros2 param set); work_environment messages override them
+ENV_PARAMS: dict[str, tuple[Any, str]] = {
+    "environment.surface": (DEFAULT_TERRAIN, "terrain (see mwm_plant README); applied at once"),
+    "environment.slope_rad": (0.0, "road slope [rad], positive uphill"),
+    "environment.rolling_resistance": (-1.0, "f_r override [1]; < 0 = the terrain's"),
+    "environment.loading_force_n": (0.0, "loading (digging) force [N]"),
+    "environment.payload_kg": (0.0, "payload [kg]"),
 }
 
 
@@ -101,7 +108,7 @@ def _stamp_ns(stamp: Any) -> int:
 class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        for name, (default, doc) in NODE_PARAMS.items():
+        for name, (default, doc) in {**NODE_PARAMS, **ENV_PARAMS}.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=doc))
         g = self.get_parameter
         try:
@@ -134,15 +141,12 @@ class PlantNode(Node):
         self.lockstep_wait_env = bool(g("lockstep_wait_environment").value)
         self.lockstep_duration = float(g("lockstep_duration_s").value)
         self.max_catch_up = float(g("max_catch_up_s").value)
-        self.initial_surface = str(g("initial_surface").value)
-        self.initial_slope = float(g("initial_slope_rad").value)
-        if self.initial_surface not in TERRAINS:
-            raise ValueError(f"initial_surface '{self.initial_surface}' unknown")
         self.tick = 1.0 / self.rate_hz
 
         self.plant = Plant(values)
-        self.plant.set_environment(surface=self.initial_surface, slope=self.initial_slope)
-        for name in NODE_PARAMS:
+        self.env_params = {k: g(k).value for k in ENV_PARAMS}
+        self._set_env_params(self.env_params)  # ValueError -> main() reports and exits
+        for name in {**NODE_PARAMS, **ENV_PARAMS}:
             self.get_logger().info(f"param {name} = {g(name).value!r}")
         for spec in SCHEMA:
             self.get_logger().debug(f"param {spec.key} = {values[spec.key]!r}")
@@ -273,9 +277,23 @@ class PlantNode(Node):
             return False
         return True
 
+    def _set_env_params(self, v: dict[str, Any]) -> None:
+        surface = str(v["environment.surface"])
+        if surface not in TERRAINS:
+            raise ValueError(
+                f"environment.surface '{surface}' unknown; known: " + ", ".join(sorted(TERRAINS))
+            )
+        self.plant.set_environment(
+            surface=surface,
+            slope=float(v["environment.slope_rad"]),
+            rolling_resistance=float(v["environment.rolling_resistance"]),
+            loading_force=float(v["environment.loading_force_n"]),
+            payload_mass=float(v["environment.payload_kg"]),
+        )
+
     def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
         self.plant.reset()
-        self.plant.set_environment(surface=self.initial_surface, slope=self.initial_slope)
+        self._set_env_params(self.env_params)
         self._apply_timeout()
         if self.lockstep:
             self.k = 0
@@ -286,28 +304,41 @@ class PlantNode(Node):
         return resp
 
     def _on_params(self, params: list[Parameter]) -> SetParametersResult:
-        changes = {p.name: p.value for p in params if p.name in SPECS}
+        """Physics and environment parameters change at run time, validated as a set."""
         for p in params:
             if p.name in NODE_PARAMS:
                 return SetParametersResult(
                     successful=False, reason=f"'{p.name}' is read-only at run time"
                 )
-        if not changes:
-            return SetParametersResult(successful=True)
+        changes = {p.name: p.value for p in params if p.name in SPECS}
+        env = {p.name: p.value for p in params if p.name in ENV_PARAMS}
+        packed = None
         values = dict(self.plant.params)
-        values.update({k: float(v) for k, v in changes.items()})
-        try:
-            values = validate(values, source="parameter change")
-            packed = pack(values)
-        except (ParameterError, TypeError, ValueError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        if packed[0] != self.plant.p[0]:
-            return SetParametersResult(
-                successful=False, reason="'sim.step_s' can only be set at start-up"
-            )
-        self.plant.params = values
-        self.plant.p[:] = packed
-        self.get_logger().info(f"physics parameters changed: {changes}")
+        if changes:
+            values.update({k: float(v) for k, v in changes.items()})
+            try:
+                values = validate(values, source="parameter change")
+                packed = pack(values)
+            except (ParameterError, TypeError, ValueError) as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            if packed[0] != self.plant.p[0]:
+                return SetParametersResult(
+                    successful=False, reason="'sim.step_s' can only be set at start-up"
+                )
+        if env:
+            new_env = {**self.env_params, **env}
+            saved = self.plant.u.copy(), self.plant.surface
+            try:
+                self._set_env_params(new_env)
+            except (ValueError, TypeError) as exc:
+                self.plant.u[:], self.plant.surface = saved
+                return SetParametersResult(successful=False, reason=str(exc))
+            self.env_params = new_env
+            self.get_logger().info(f"environment changed: {env}")
+        if packed is not None:
+            self.plant.params = values
+            self.plant.p[:] = packed
+            self.get_logger().info(f"physics parameters changed: {changes}")
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ watchdog
