@@ -59,6 +59,7 @@ class Job:
     config: MachineConfig
     point: tuple[tuple[str, float], ...] = ()
     tag: int = 0
+    detail: bool = False  # also return the whole summary and a digest of the time series
 
 
 def run_job(job: Job) -> dict[str, Any]:
@@ -69,12 +70,31 @@ def run_job(job: Job) -> dict[str, Any]:
         s = res.summary
         row: dict[str, Any] = {k: s.get(k, math.nan) for k in METRICS}
         row.update(status=s["status"], completed=s["completed"], wall_time_s=res.wall_s)
+        if job.detail:
+            row["summary"] = s
+            row["digest"] = series_digest(res.columns)
     except ValueError as exc:  # e.g. a parameter combination the validation refuses
         row = {k: math.nan for k in METRICS}
         row.update(status=f"failed: {exc}", completed=False, wall_time_s=0.0)
     row.update(dict(job.point))
     row.update(scenario=job.scenario.name, drive_mode=job.drive_mode, tag=job.tag)
     return row
+
+
+def series_digest(columns: Mapping[str, Sequence[Any]]) -> str:
+    """SHA-256 over every recorded column (names, values): equal digests = equal runs."""
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for k, col in columns.items():
+        h.update(k.encode())
+        if col and isinstance(col[0], str):
+            h.update("\n".join(col).encode())
+        else:
+            h.update(np.asarray(col, dtype=float).tobytes())
+    return h.hexdigest()
 
 
 # ---------------------------------------------------------------------------------------------
