@@ -33,28 +33,51 @@ def t_of(k: int) -> float:
     return round(k * 0.01 * 1e9) * 1e-9  # the stamp of tick k, as the nodes see it
 
 
-def test_plant_and_controller_lockstep_equal_offline(procs: ProcessGroup, workspace: Workspace,
-                                                     ros_env: dict[str, str]) -> None:
+def test_plant_and_controller_lockstep_equal_offline(
+    procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
+) -> None:
     ns = "/ls"
-    procs.spawn([str(workspace.executable("mwm_plant", "plant_node")), "--ros-args", "-r",
-                 f"__ns:={ns}", "-p", "lockstep:=true", "-p", "lockstep_min_subscribers:=2"],
-                name="plant").wait_for_line("plant_node ready", timeout=60)
-    procs.spawn([str(workspace.executable("mwm_hst_controller", "controller_node")), "--ros-args",
-                 "-r", f"__ns:={ns}", "-p", "lockstep:=true", "-p", "use_sim_time:=true"],
-                name="controller").wait_for_line("controller_node ready", timeout=60)
+    procs.spawn(
+        [
+            str(workspace.executable("mwm_plant", "plant_node")),
+            "--ros-args",
+            "-r",
+            f"__ns:={ns}",
+            "-p",
+            "lockstep:=true",
+            "-p",
+            "lockstep_min_subscribers:=2",
+        ],
+        name="plant",
+    ).wait_for_line("plant_node ready", timeout=60)
+    procs.spawn(
+        [
+            str(workspace.executable("mwm_hst_controller", "controller_node")),
+            "--ros-args",
+            "-r",
+            f"__ns:={ns}",
+            "-p",
+            "lockstep:=true",
+            "-p",
+            "use_sim_time:=true",
+        ],
+        name="controller",
+    ).wait_for_line("controller_node ready", timeout=60)
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
         sent: dict[int, OperatorInput] = {}
         seen: list = []
 
         def drive() -> None:
-            for s in probe.states[len(seen):]:
+            for s in probe.states[len(seen) :]:
                 seen.append(s)
                 key = s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
                 if key not in sent:
                     op = operator(round(key / 1e7))
-                    m = OperatorInput(direction=op.direction,
-                                      accelerator_pedal=op.accelerator_pedal,
-                                      brake_pedal=op.brake_pedal)
+                    m = OperatorInput(
+                        direction=op.direction,
+                        accelerator_pedal=op.accelerator_pedal,
+                        brake_pedal=op.brake_pedal,
+                    )
                     m.header.stamp = s.header.stamp
                     sent[key] = m
                 probe.pub_op.publish(sent[key])
@@ -74,4 +97,8 @@ def test_plant_and_controller_lockstep_equal_offline(procs: ProcessGroup, worksp
     assert off["position"] > 2.0  # it drove, braked and reversed
     assert s.sim_time == pytest.approx(off["sim_time"], abs=1e-9)
     assert (s.position, s.velocity, s.fuel_used, s.engine_speed) == (
-        off["position"], off["velocity"], off["fuel_used"], off["engine_speed"])
+        off["position"],
+        off["velocity"],
+        off["fuel_used"],
+        off["engine_speed"],
+    )

@@ -105,8 +105,12 @@ def test_ament_python_package_installed(pkg_dir: Path) -> None:
             if f.is_file() and not f.name.startswith("."):
                 assert (prefix / "share" / pkg / folder / f.name).is_file(), f"{f} not installed"
 
-    # console scripts land in lib/<pkg>/ (where `ros2 run` looks), never in bin/
-    assert not (prefix / "bin").exists(), f"executables in {prefix / 'bin'}: check setup.cfg"
+    # console scripts land in lib/<pkg>/ (where `ros2 run` looks); bin/ (on PATH) may only hold
+    # the user commands' wrappers, each exec-ing the console script of the same name
+    for w in sorted((prefix / "bin").glob("*")):
+        assert w.name.startswith("mwm-"), f"{w}: only mwm-* command wrappers belong in bin/"
+        assert f"/lib/{pkg}/{w.name}" in w.read_text(), f"{w} does not run lib/{pkg}/{w.name}"
+        assert (prefix / "lib" / pkg / w.name).is_file(), f"{w}: no console script {w.name}"
     entry_points = list(prefix.glob("lib/python3*/site-packages/*.egg-info/entry_points.txt"))
     scripts: list[str] = []
     for ep in entry_points:
