@@ -10,7 +10,13 @@ from plant_testlib import RPM, d8_current, edc_current
 
 from mwm_plant.physics import BURCKHARDT, Plant, load_params, pack
 from mwm_plant.physics import layout as L
-from mwm_plant.physics.engine import fuel_mass_rate, full_load_torque, shuffle_torque
+from mwm_plant.physics.engine import (
+    engine_brake_torque,
+    friction_torque,
+    fuel_mass_rate,
+    full_load_torque,
+    shuffle_torque,
+)
 from mwm_plant.physics.tyre import burckhardt
 
 G = 9.81
@@ -199,6 +205,14 @@ def test_engine_curves_by_hand() -> None:
     # shuffle torque: 10 % of P_max at 650 rpm, 60 % at 2400 rpm (Table A.1)
     assert shuffle_torque(650 * RPM, p) * 650 * RPM == pytest.approx(7.5e3)
     assert shuffle_torque(w_rated, p) * w_rated == pytest.approx(45e3)
+    # friction while firing: 3.5 % of P_max at 650 rpm, 19 % at 2400 rpm
+    assert friction_torque(650 * RPM, p) * 650 * RPM == pytest.approx(0.035 * 75e3)
+    assert friction_torque(w_rated, p) * w_rated == pytest.approx(0.19 * 75e3)
+    # engine brake: nothing at or below the demand, the full shuffle torque beyond e_alw
+    w_de = 1500 * RPM
+    assert engine_brake_torque(w_de, w_de, p) == 0.0
+    full = shuffle_torque(w_de + 200 * RPM, p) - friction_torque(w_de + 200 * RPM, p)
+    assert engine_brake_torque(w_de + 200 * RPM, w_de, p) == pytest.approx(full)
 
 
 def test_fuel_map_minimum_is_210_g_kwh() -> None:
@@ -206,7 +220,7 @@ def test_fuel_map_minimum_is_210_g_kwh() -> None:
     best = math.inf
     for n in np.linspace(650, 2400, 176):
         w = n * RPM
-        tf, tfe = full_load_torque(w, p), shuffle_torque(w, p)
+        tf, tfe = full_load_torque(w, p), friction_torque(w, p)
         for fr in np.linspace(0.3, 1.0, 71):
             t_co = fr * (tf + tfe)
             t_id = t_co - tfe

@@ -17,6 +17,8 @@ plant_node:
       rack_time_constant_s: 0.1  # fuel rack delay t_fr, eq. 4.7 [A.1]; range 0.001..2
       brake_power_max_pct: 60.0  # shuffle (braking) power at max speed, % of P_max [A.1]; range 0..100
       brake_power_min_pct: 10.0  # shuffle power at min speed, % of P_max [A.1]; range 0..100
+      friction_power_max_pct: 19.0  # friction power while firing at max speed, % of P_max (FMEP 1.6 bar) [est]; range 0..100
+      friction_power_min_pct: 3.5  # friction power while firing at min speed, % of P_max (FMEP 1.1 bar) [est]; range 0..100
       bsfc_min_g_kwh: 210.0  # minimum specific fuel consumption [A.1]; range 150..400
       bsfc_best_speed_rpm: 1500.0  # speed of best indicated efficiency [est]; range 600..4000
       bsfc_speed_falloff: 0.5  # indicated efficiency fall-off: 1 - k((n-n_best)/n_max)^2 [est]; range 0..3

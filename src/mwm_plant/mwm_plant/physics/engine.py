@@ -3,10 +3,19 @@
 * Full-load torque: a parabola through the rated point (P_max at n_max) with its peak
   ``torque_rise`` above the rated torque at ``peak_torque_speed``; above n_max it falls to
   zero within 8 % (governor breakaway).
-* Friction / shuffle torque T_FE: linear in speed between brake_power_min_pct of P_max at the
-  minimum speed and brake_power_max_pct at the maximum speed (Table A.1: 10 % ... 60 %).
-* Combustion torque T_CO = fr (T_full + T_FE), so T_ID = T_CO - T_FE (eq. 4.2) gives the
-  full-load curve at fr = 1 and the shuffle torque (engine braking) at fr = 0.
+* Friction torque T_FE while firing: linear in speed between friction_power_min_pct of P_max at
+  the minimum speed and friction_power_max_pct at the maximum speed (3.5 % ... 19 %: an FMEP of
+  1.1 ... 1.6 bar for a 4.4 l engine).
+* Shuffle (braking) torque T_SH: linear in speed between brake_power_min_pct and
+  brake_power_max_pct of P_max (Table A.1: 10 % ... 60 %), the most the engine absorbs when
+  motored with its engine brake. The engine brake is "controlled by the control unit" (thesis
+  4.3): it acts only above the demanded speed, proportionally to the overspeed over the same
+  allowed speed difference as the governor, from T_FE up to T_SH (eq. 4.9).
+  The thesis used the Table A.1 values as the friction while firing too; that burns 2-3 times
+  the fuel of a real engine at idle and part load. Setting friction_power_* = brake_power_*
+  gives the thesis' assumption back.
+* Combustion torque T_CO = fr (T_full + T_FE), so T_ID = T_CO - T_FE - T_EB (eq. 4.2) gives the
+  full-load curve at fr = 1 and the shuffle torque at fr = 0 with full overspeed.
 * Governor (eqs. 4.4-4.8): fr_PD = clip((n_DE - n) / e_alw(n_DE), 0, 1), e_alw from a
   three-point allowed-speed-difference map (Fig. 4.4); the rack follows with the first-order
   delay of eq. 4.7.
@@ -35,6 +44,28 @@ def full_load_torque(w: float, p: np.ndarray) -> float:
     else:
         t = trat * (1.0 - (w - wmax) / (0.08 * wmax))
     return max(t, 0.0)
+
+
+@njit
+def friction_torque(w: float, p: np.ndarray) -> float:
+    wmax = p[L.P_E_WMAX]
+    wmin = p[L.P_E_WMIN]
+    t1 = p[L.P_E_FRMIN] * p[L.P_E_PMAX] / wmin
+    t2 = p[L.P_E_FRMAX] * p[L.P_E_PMAX] / wmax
+    return max(t1 + (t2 - t1) * (w - wmin) / (wmax - wmin), 0.0)
+
+
+@njit
+def engine_brake_torque(w: float, w_de: float, p: np.ndarray) -> float:
+    """Engine-brake torque on top of friction: 0 at the demanded speed, T_SH - T_FE at an
+    overspeed of the allowed speed difference and above."""
+    over = w - w_de
+    if over <= 0.0:
+        return 0.0
+    extra = shuffle_torque(w, p) - friction_torque(w, p)
+    if extra <= 0.0:
+        return 0.0
+    return extra * min(over / allowed_speed_difference(w_de, p), 1.0)
 
 
 @njit

@@ -21,7 +21,13 @@ from . import layout as L
 from ._jit import njit, njit_parallel, prange
 from .body import drag_force, normal_forces
 from .driveline import coulomb_1, coulomb_2, transmitted_torque
-from .engine import fuel_mass_rate, full_load_torque, governor_rack, shuffle_torque
+from .engine import (
+    engine_brake_torque,
+    friction_torque,
+    fuel_mass_rate,
+    full_load_torque,
+    governor_rack,
+)
 from .hst import d8_target, edc_target, pcor_ratio, servo, solve_pressures, unit_loss_torque
 from .tyre import tyre_step
 
@@ -61,7 +67,7 @@ def init_state(x: np.ndarray, p: np.ndarray) -> None:
     # rack that holds idle against friction (steady state of the governor)
     w = x[L.X_WE]
     tf = full_load_torque(w, p)
-    tfe = shuffle_torque(w, p)
+    tfe = friction_torque(w, p)
     x[L.X_RACK] = tfe / (tf + tfe)
     x[L.X_E_KE0] = kinetic_energy(x, p) + hydraulic_energy(x, p)
 
@@ -145,8 +151,9 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
         fr_pd = governor_rack(we, w_de, p)
         rack = x[L.X_RACK] + (fr_pd - x[L.X_RACK]) * (1.0 - np.exp(-dt / p[L.P_E_TFR]))
         t_full = full_load_torque(we, p)
-        t_fe = shuffle_torque(we, p)
-        t_co = rack * (t_full + t_fe)
+        t_fr = friction_torque(we, p)
+        t_co = rack * (t_full + t_fr)
+        t_fe = t_fr + engine_brake_torque(we, w_de, p)  # all the engine's own losses
         t_id = t_co - t_fe
         mdot = fuel_mass_rate(we, t_co, p)
     x[L.X_RACK] = rack

@@ -81,7 +81,7 @@ P_E_WPEAK = 5  # speed of peak torque [rad/s]
 P_E_TRISE = 6  # torque rise (T_peak / T_rated - 1) [1]
 P_E_J = 7  # engine + pump inertia [kg m^2]
 P_E_TFR = 8  # fuel rack time constant (eq. 4.7) [s]
-P_E_BRMAX = 9  # shuffle (braking) power at rated speed / P_max [1]
+P_E_BRMAX = 9  # shuffle (maximum engine braking) power at rated speed / P_max [1]
 P_E_BRMIN = 10  # shuffle power at minimum speed / P_max [1]
 P_E_ETA0 = 11  # indicated efficiency at the best speed (derived from the 210 g/kWh minimum)
 P_E_WBEST = 12  # speed of best efficiency [rad/s]
@@ -157,7 +157,9 @@ P_B_RHO = 77
 P_B_G = 78
 P_B_PX = 79  # payload position ahead of the front axle [m]
 P_B_PH = 80  # payload height [m]
-NP = 81
+P_E_FRMAX = 81  # firing friction power at rated speed / P_max [1]
+P_E_FRMIN = 82  # firing friction power at minimum speed / P_max [1]
+NP = 83
 
 # ---------------------------------------------------------------- auxiliary outputs y
 Y_TID = 0  # engine net torque [N m]

@@ -97,6 +97,22 @@ SCHEMA: tuple[Spec, ...] = (
         "shuffle power at min speed, % of P_max [A.1]",
     ),
     _s(
+        "engine.friction_power_max_pct",
+        19.0,
+        0.0,
+        100.0,
+        0.01,
+        "friction power while firing at max speed, % of P_max (FMEP 1.6 bar) [est]",
+    ),
+    _s(
+        "engine.friction_power_min_pct",
+        3.5,
+        0.0,
+        100.0,
+        0.01,
+        "friction power while firing at min speed, % of P_max (FMEP 1.1 bar) [est]",
+    ),
+    _s(
         "engine.bsfc_min_g_kwh",
         210.0,
         150.0,
@@ -559,6 +575,12 @@ def _check_consistency(v: Mapping[str, float], source: str) -> None:
         <= v["actuators.d8_max_current_ma"]
     ):
         bad("actuators.d8_end_current_ma", "needs start < end <= max current")
+    for end in ("min", "max"):
+        if v[f"engine.friction_power_{end}_pct"] > v[f"engine.brake_power_{end}_pct"]:
+            bad(
+                f"engine.friction_power_{end}_pct",
+                f"must not exceed engine.brake_power_{end}_pct (engine braking includes friction)",
+            )
     if v["hst.pressure_friction_share"] + v["hst.viscous_friction_share"] > 1.0:
         bad("hst.viscous_friction_share", "pressure + viscous friction shares must not exceed 1")
     if v["actuators.pcor_start_pressure_bar"] >= v["hst.relief_pressure_bar"]:
@@ -614,6 +636,16 @@ def full_load_torque(v: Mapping[str, float], w: float) -> float:
     return max(trat * (1.0 - (w - wmax) / (0.08 * wmax)), 0.0)
 
 
+def friction_torque(v: Mapping[str, float], w: float) -> float:
+    """Friction torque while firing [N m], linear in speed (same formula as the kernel)."""
+    pmax = v["engine.max_power_kw"] * 1e3
+    wmax = v["engine.max_speed_rpm"] * RPM
+    wmin = v["engine.min_speed_rpm"] * RPM
+    t1 = v["engine.friction_power_min_pct"] * 0.01 * pmax / wmin
+    t2 = v["engine.friction_power_max_pct"] * 0.01 * pmax / wmax
+    return max(t1 + (t2 - t1) * (w - wmin) / (wmax - wmin), 0.0)
+
+
 def shuffle_torque(v: Mapping[str, float], w: float) -> float:
     """Friction / shuffle (braking) torque [N m], linear in speed (Table A.1 10 % ... 60 %)."""
     pmax = v["engine.max_power_kw"] * 1e3
@@ -644,7 +676,7 @@ def indicated_efficiency_peak(v: Mapping[str, float]) -> float:
         shape = _eta_shape(v, float(w))
         if tf <= 0.0 or shape <= 0.0:
             continue
-        best = min(best, (tf + shuffle_torque(v, float(w))) / (tf * shape))
+        best = min(best, (tf + friction_torque(v, float(w))) / (tf * shape))
     bsfc = v["engine.bsfc_min_g_kwh"] * 1e-3 / 3.6e6
     eta0 = best / (bsfc * v["engine.fuel_lhv_mj_kg"] * 1e6)
     if not 0.05 < eta0 < 0.75:
@@ -671,6 +703,8 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
     p[L.P_E_TFR] = si["engine.rack_time_constant_s"]
     p[L.P_E_BRMAX] = si["engine.brake_power_max_pct"]
     p[L.P_E_BRMIN] = si["engine.brake_power_min_pct"]
+    p[L.P_E_FRMAX] = si["engine.friction_power_max_pct"]
+    p[L.P_E_FRMIN] = si["engine.friction_power_min_pct"]
     p[L.P_E_ETA0] = indicated_efficiency_peak(v)
     p[L.P_E_WBEST] = si["engine.bsfc_best_speed_rpm"]
     p[L.P_E_ETAK] = si["engine.bsfc_speed_falloff"]
