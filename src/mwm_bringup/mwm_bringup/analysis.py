@@ -43,7 +43,8 @@ def _stamp(msg: Any) -> int:
 def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]:
     """Time series of a recording: one row per machine_state, with the last operator input,
     actuator command, environment and controller status received before it (op_*, cmd_*,
-    env_*, ctl_* columns, as in mwm-sim's time series). Also the message counts per topic."""
+    env_*, ctl_* columns, as in mwm-sim's time series). Also the message counts per topic
+    (machine_state_repeats: states the lockstep re-sent, left out of the series)."""
     rows: list[dict[str, Any]] = []
     latest: dict[str, dict[str, Any]] = {"op_": {}, "cmd_": {}, "env_": {}, "ctl_": {}}
     prefix = {
@@ -53,11 +54,17 @@ def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]
         "controller_status": "ctl_",
     }
     counts: dict[str, int] = {}
+    seen: set[int] = set()
     for topic, _t, msg in read_messages(bag):
         base = topic.rsplit("/", 1)[-1]
         counts[base] = counts.get(base, 0) + 1
         if base == "machine_state":
-            row = {"t": float(msg.sim_time), "stamp_ns": _stamp(msg)}
+            stamp = _stamp(msg)
+            if stamp in seen:  # a lockstep retry repeats a state: keep the first
+                counts["machine_state_repeats"] = counts.get("machine_state_repeats", 0) + 1
+                continue
+            seen.add(stamp)
+            row = {"t": float(msg.sim_time), "stamp_ns": stamp}
             row.update(_flat(msg))
             for d in latest.values():
                 row.update(d)

@@ -1,0 +1,59 @@
+"""The product's main job through the live graph: `mwm-graph` (the launch file's node list as
+processes) runs Mode B in lockstep with the recorder; the recording holds every state message
+without a gap, and its analysis equals the offline library run of the same scenario."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from mwm_bringup.analysis import load_columns, summarize
+from mwm_bringup.graph import GraphConfig
+from mwm_bringup.run import run_graph
+from mwm_cycles.cycles.runner import run_scenario
+from mwm_cycles.cycles.scenario import load_scenario
+
+pytestmark = pytest.mark.ros_graph
+
+
+@pytest.mark.timeout(400)
+def test_mode_b_live_recorded_equals_offline(
+    ros_env: dict[str, str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for k, v in ros_env.items():
+        monkeypatch.setenv(k, v)
+    bag = tmp_path / "bag"
+    summary_file = tmp_path / "driver.json"
+    cfg = GraphConfig(
+        namespace="/cycle",
+        scenario="mode_b",
+        drive_mode="optimal",
+        lockstep=True,
+        record=str(bag),
+        summary_file=str(summary_file),
+    )
+    assert run_graph(cfg, timeout=300, log_dir=tmp_path / "logs", quiet=True) == 0
+    cols, counts = load_columns(bag)
+    live = summarize(cols, counts)
+    # every state message, no gaps: one per 10 ms tick from t = 0 to the end
+    t = cols["t"]
+    assert t[0] == 0.0 and live["state_gaps"] == 0
+    assert len(t) == round(t[-1] / 0.01) + 1
+    repeats = counts.get("machine_state_repeats", 0)  # lockstep retries, same stamp again
+    assert counts["machine_state"] == len(t) + repeats and repeats < 0.01 * len(t)
+    assert counts["actuator_command"] >= len(t) - 1
+    saved = json.loads((bag / "record_counts.json").read_text())
+    assert saved["/cycle/machine_state"] == len(t) + repeats
+    # the offline library run of the same scenario and mode
+    off = run_scenario(load_scenario("mode_b"), drive_mode="optimal").summary
+    drv = json.loads(summary_file.read_text())
+    assert drv["fuel_l"] == pytest.approx(off["fuel_l"], rel=0.01)
+    assert drv["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
+    # the recording's own analysis tells the same (it spans the whole recording: the driver's
+    # final hold at standstill is in it, so allow a few ticks more)
+    assert live["fuel_l"] == pytest.approx(off["fuel_l"], rel=0.01)
+    assert live["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
+    assert os.path.isdir(bag) and (bag / "metadata.yaml").is_file()
