@@ -26,6 +26,8 @@ def package_files(pattern: str) -> list[str]:
 data_files = [
     ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
     (f"share/{package_name}", ["package.xml", "README.md"]),
+    # mwm-sim on PATH once the workspace is sourced (colcon puts install/<pkg>/bin on PATH)
+    ("bin", package_files("bin/*")),
     (f"share/{package_name}/scenarios", package_files("scenarios/*.yaml")),
 ]
 

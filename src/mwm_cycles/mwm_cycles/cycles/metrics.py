@@ -3,6 +3,7 @@
 ``summarize`` returns a plain JSON-able dict (``mwm-sim run --json`` prints it):
 
 * ``fuel_l`` [l], ``cycle_time_s`` [s] (scenario start to the end of its last segment),
+  ``fuel_at_min_bsfc_l`` (the engine's shaft work at 210 g/kWh: a work-only fuel figure),
   ``distance_m`` [m] (path driven), ``mean_speed_m_s``, ``max_speed_m_s``;
 * ``energy_kj``: each EnergyBalance flow over the run [kJ] (fuel energy, engine work, the
   losses, brake and loading work, the change of kinetic/potential/hydraulic energy);
@@ -25,6 +26,9 @@ from .thesis import lookup, relative
 
 BAR = 1.0e5
 RPM = 30.0 / math.pi  # rad/s -> 1/min
+# for the comparison with the thesis' fuel figures: shaft work at the best specific consumption
+BSFC_MIN_G_KWH = 210.0  # Table A.1
+FUEL_DENSITY_KG_L = 0.835  # diesel, EN 590 (the plant's default)
 
 
 def _max(xs: Sequence[float]) -> float:
@@ -60,6 +64,11 @@ def summarize(
         "distance_m": _r(dist, 3),
         "mean_speed_m_s": _r(dist / t_cycle if t_cycle > 0 else 0.0, 4),
         "fuel_l_per_100m": _r(100.0 * fuel_l / dist if dist > 0 else math.nan, 5),
+        # what the run would burn if each kWh of engine shaft work cost the map's best
+        # 210 g/kWh and idling / friction cost nothing (README: why our fuel is above the thesis')
+        "fuel_at_min_bsfc_l": _r(
+            max(energy["engine_work"], 0.0) / 3600.0 * BSFC_MIN_G_KWH / FUEL_DENSITY_KG_L / 1e3
+        ),
         "energy_kj": energy,
         "stops": [
             {
