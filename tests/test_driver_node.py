@@ -9,7 +9,9 @@ in ``src/mwm_cycles/benchmarks/bench_cycles.py --live``, not here.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from helpers.procs import ProcessGroup
@@ -67,6 +69,80 @@ def test_lockstep_equals_offline(
     for k in KEYS:
         assert live[k] == off[k], k
     assert live["energy_kj"] == off["energy_kj"]
+
+
+@pytest.mark.ros_graph
+@pytest.mark.timeout(120)
+def test_answers_each_state_and_repeats_alike(
+    procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    """The contract seen from a fake plant: one work_environment and one operator_input per
+    machine_state, stamped like it; the same stamp again gets the same answer; the
+    environment follows the state (path 14 m of Mode B: the 2000 N loading force)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+
+    from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
+    from mwm_plant.physics import Plant
+    from mwm_plant.plant_node import state_to_msg
+
+    drv = [str(workspace.executable("mwm_cycles", "driver_node")), "--ros-args"]
+    drv += ["-r", "__ns:=/dup", "-p", "scenario:=mode_b", "-p", "lockstep:=true"]
+    procs.spawn(drv, name="driver").wait_for_line("driver_node ready", timeout=60)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(ros_env["ROS_DOMAIN_ID"]))
+    try:
+        node = Node("fake_plant", namespace="/dup", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        qos = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE)
+        envs: list[WorkEnvironment] = []
+        ops: list[OperatorInput] = []
+        node.create_subscription(WorkEnvironment, "work_environment", envs.append, qos)
+        node.create_subscription(OperatorInput, "operator_input", ops.append, qos)
+        pub = node.create_publisher(MachineState, "machine_state", qos)
+
+        def spin_until(cond: Any, timeout: float = 20.0) -> None:
+            end = time.monotonic() + timeout
+            while not cond():
+                assert time.monotonic() < end, "timed out"
+                ex.spin_once(timeout_sec=0.02)
+
+        spin_until(
+            lambda: (
+                pub.get_subscription_count() > 0
+                and node.count_publishers("/dup/operator_input") > 0
+            )
+        )
+        time.sleep(0.3)  # the driver's publishers match our subscriptions
+        ex.spin_once(timeout_sec=0.1)
+        st = Plant().state()
+
+        def send(k: int, distance: float) -> None:
+            msg = state_to_msg(dict(st, distance=distance, sim_time=k * 0.01), MachineState())
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 0, k * 10_000_000
+            pub.publish(msg)
+
+        send(0, 0.0)
+        spin_until(lambda: len(envs) >= 1 and len(ops) >= 1)
+        send(0, 0.0)  # the same tick again
+        spin_until(lambda: len(envs) >= 2 and len(ops) >= 2)
+        send(1, 14.0)
+        spin_until(lambda: len(envs) >= 3 and len(ops) >= 3)
+        ex.spin_once(timeout_sec=0.3)
+        assert len(envs) == 3 and len(ops) == 3  # exactly one of each per state
+        assert [e.header.stamp.nanosec for e in envs] == [0, 0, 10_000_000]
+        assert [o.header.stamp.nanosec for o in ops] == [0, 0, 10_000_000]
+        assert envs[0] == envs[1] and ops[0] == ops[1]
+        assert envs[0].surface == "field_path_dry" and envs[0].loading_force == 0.0
+        assert ops[0].direction == 1 and ops[0].drive_mode == 0
+        assert envs[2].loading_force == 2000.0 and envs[2].payload_mass == 0.0
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
 
 
 @pytest.mark.ros_graph

@@ -96,7 +96,14 @@ def live_run(name: str, mode: str, domain: int) -> tuple[dict[str, Any], float]:
                 "-p",
                 f"summary_file:={summary}",
             ]
-            subprocess.run(drv, env=env, stdout=subprocess.DEVNULL, timeout=3600, check=False)
+            subprocess.run(
+                drv,
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                timeout=3600,
+                check=False,
+            )
             wall = time.perf_counter() - t0
         finally:
             for p in others:
