@@ -92,6 +92,12 @@ class _Progress:
             sys.stderr.write("\n")
 
 
+def _has_pyarrow() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("pyarrow") is not None
+
+
 def _write_json(path: Path, obj: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(obj, indent=2, default=_json_default) + "\n", encoding="utf-8")
@@ -155,8 +161,12 @@ def run_one(
         prog.close()
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-        res.frame().to_csv(out_dir / "timeseries.csv", index=False, float_format="%.9g")
+        df = res.frame()
+        df.to_csv(out_dir / "timeseries.csv", index=False, float_format="%.9g")
         files = ["timeseries.csv", "summary.json"]
+        if _has_pyarrow():  # optional: parquet as well when pyarrow is installed
+            df.to_parquet(out_dir / "timeseries.parquet", index=False)
+            files.append("timeseries.parquet")
         if plots:
             from .plots import plot_run
 
