@@ -150,9 +150,13 @@ def test_brake_to_standstill_and_hold(mode: int) -> None:
     log = run_closed_loop(make_plant(), HstController(P), op, 20.0)
     start = window(log, 10.0, 10.01)[0]
     v0 = start["velocity"]
-    stop = next(r for r in log if r["t"] >= 10.0 and abs(r["velocity"]) < 0.01)
+    # the first time the machine is at rest; the tyres' deflection may rock it back a few
+    # centimetres before the brakes hold it (checked below)
+    stop = next(r for r in log if r["t"] >= 10.0 and r["velocity"] < 0.01)
     t_stop = stop["t"] - 10.0
     d_stop = stop["position"] - start["position"]
+    after = window(log, stop["t"], 13.0)
+    assert max(abs(r["position"] - stop["position"]) for r in after) < 0.05
     a_min = 2 * 8000.0 / R_W / 7000.0
     print(f"mode {mode}: stop from {v0:.2f} m/s in {t_stop:.2f} s over {d_stop:.2f} m")
     assert t_stop <= 1.3 * v0 / a_min

@@ -56,10 +56,10 @@ def tyre_step(
     s = un / sigma
     fzp = max(fz, 0.0)
     # damping: fraction of critical of the tyre spring k = F_Z c1 c2 / sigma against the
-    # reduced mass of wheel (J / r^2) and body share
+    # body's share of the mass (the mode that rings when a braked wheel stops the machine);
+    # stable with the explicit wheel update as long as dt d r^2 / J < 2 (about 0.4 here)
     k = fzp * c1 * c2 / sigma
-    m_red = 1.0 / (r * r / j_wheel + 1.0 / m_share)
-    d = 2.0 * p[L.P_W_DAMP] * np.sqrt(k * m_red)
+    d = 2.0 * p[L.P_W_DAMP] * np.sqrt(k * m_share)
     f = fzp * burckhardt(s, c1, c2, c3) + d * dudt
     fmax = c1 * fzp
     if f > fmax:
