@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import hashlib
 import os
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -26,7 +26,7 @@ try:  # pragma: no cover - exercised implicitly
     for _f in sorted(_src.glob("*.py")):
         _digest.update(_f.name.encode() + _f.read_bytes())
     _base = os.environ.get("MWM_NUMBA_CACHE") or str(Path.home() / ".cache" / "mwm_plant" / "numba")
-    numba.config.CACHE_DIR = str(Path(_base) / _digest.hexdigest()[:16])
+    numba.config.CACHE_DIR = str(Path(_base) / _digest.hexdigest()[:16])  # type: ignore[attr-defined]
 
     def njit(fn: F) -> F:
         return cast(F, numba.njit(cache=True, nogil=True)(fn))
