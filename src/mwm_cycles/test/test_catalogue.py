@@ -108,18 +108,18 @@ def test_mode_a_1500_optimal_worse_than_normal(runs: tuple[Runs, Runs]) -> None:
     assert o["fuel_l"] > n["fuel_l"] and o["cycle_time_s"] > n["cycle_time_s"]
 
 
-def test_mode_a_optimal_keeps_first_gear_below_the_upshift_speed(runs: tuple[Runs, Runs]) -> None:
-    """Where we differ from Table 6.1 (README): with the controller's automatic upshift at
-    >= 1900 rpm and motor ratio <= 0.5, the optimal mode never leaves first gear at demands
-    of 1500-2200 rpm (the engine droops below the point), so it is slower than the normal mode
-    (which shifts in the 4th second) and burns more fuel. Pinned here so that a change of the
-    shift logic shows up."""
-    for rpm in (1500, 1800, 2000, 2200):
+def test_mode_a_optimal_better_from_1800_rpm(runs: tuple[Runs, Runs]) -> None:
+    """Table 6.1, 1800-2200 rpm: the optimal mode (automatic upshift from 1500 rpm with the motor
+    at 0.75 or less) is faster and uses less fuel than the normal mode (thesis: -5.4 ... -13.7 %
+    fuel, -16.4 ... -26.4 % time). At 1500 rpm it stays in first gear (motor above 0.75)."""
+    assert s(runs, "mode_a_1500", "optimal")["time_in_gear_s"]["2"] == 0.0
+    for rpm in (1800, 2000, 2200):
         o = s(runs, f"mode_a_{rpm}", "optimal")
         n = s(runs, f"mode_a_{rpm}", "normal")
-        assert o["time_in_gear_s"]["2"] == 0.0
+        assert o["time_in_gear_s"]["2"] > 0.7 * o["cycle_time_s"]
         assert n["time_in_gear_s"]["2"] > 0.8 * n["cycle_time_s"]
-        assert o["cycle_time_s"] > n["cycle_time_s"]
+        assert o["cycle_time_s"] < n["cycle_time_s"]
+        assert o["fuel_l"] < n["fuel_l"]
 
 
 def test_kick_down_does_not_reach_maximum_speed(runs: tuple[Runs, Runs]) -> None:

@@ -32,8 +32,8 @@ controller_node:
       downshift_max_speed: 2.5  # [m/s] 2->1 refused above this speed (motor overspeed in gear 1)
     # --- Automatic gear shift (optimal mode; work mode blocks it: the gear is kept) ---
     auto_shift:
-      upshift_motor_ratio: 0.5  # [1] 1->2 when the motor ratio is at or below this (secondary used up)
-      upshift_engine_speed_rpm: 1900.0  # [1/min] ... and the engine speed at or above this
+      upshift_motor_ratio: 0.75  # [1] 1->2 when the motor ratio is at or below this (secondary regulation)
+      upshift_engine_speed_rpm: 1500.0  # [1/min] ... and the engine speed at or above this
       downshift_pump_ratio: 0.6  # [1] 2->1 when the motor is at maximum and the pump demand at or below this
       downshift_max_speed: 2.5  # [m/s] ... and the vehicle speed at or below this (motor overspeed)
       dwell_s: 1.0  # [s] a shift condition must hold this long

@@ -89,10 +89,10 @@ class AutoShiftParams:
     """Automatic gear shift of the optimal drive mode (blocked by work mode)."""
 
     upshift_motor_ratio: float = _f(
-        0.5, 0.05, 1.0, "[1] 1->2 when the motor ratio is at or below this (secondary used up)"
+        0.75, 0.05, 1.0, "[1] 1->2 when the motor ratio is at or below this (secondary regulation)"
     )
     upshift_engine_speed_rpm: float = _f(
-        1900.0, 300.0, 5000.0, "[1/min] ... and the engine speed at or above this"
+        1500.0, 300.0, 5000.0, "[1/min] ... and the engine speed at or above this"
     )
     downshift_pump_ratio: float = _f(
         0.6, 0.0, 1.0, "[1] 2->1 when the motor is at maximum and the pump demand at or below this"
