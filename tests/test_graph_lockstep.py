@@ -9,6 +9,7 @@ same machine, to the last bit.
 from __future__ import annotations
 
 import pytest
+from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
@@ -37,32 +38,22 @@ def test_plant_and_controller_lockstep_equal_offline(
     procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
 ) -> None:
     ns = "/ls"
-    procs.spawn(
-        [
-            str(workspace.executable("mwm_plant", "plant_node")),
-            "--ros-args",
-            "-r",
-            f"__ns:={ns}",
-            "-p",
-            "lockstep:=true",
-            "-p",
-            "lockstep_min_subscribers:=2",
-        ],
-        name="plant",
-    ).wait_for_line("plant_node ready", timeout=60)
-    procs.spawn(
-        [
-            str(workspace.executable("mwm_hst_controller", "controller_node")),
-            "--ros-args",
-            "-r",
-            f"__ns:={ns}",
-            "-p",
-            "lockstep:=true",
-            "-p",
-            "use_sim_time:=true",
-        ],
-        name="controller",
-    ).wait_for_line("controller_node ready", timeout=60)
+    spawn_node(
+        procs,
+        workspace,
+        "mwm_plant",
+        "plant_node",
+        ns,
+        {"lockstep": True, "lockstep_min_subscribers": 2},
+    )
+    spawn_node(
+        procs,
+        workspace,
+        "mwm_hst_controller",
+        "controller_node",
+        ns,
+        {"lockstep": True, "use_sim_time": True},
+    )
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
         sent: dict[int, OperatorInput] = {}
         seen: list = []

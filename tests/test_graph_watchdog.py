@@ -7,6 +7,7 @@ import signal
 import time
 
 import pytest
+from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
@@ -21,27 +22,8 @@ def test_killed_controller_pump_neutral_machine_at_rest(
     procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
 ) -> None:
     ns = "/wd"
-    procs.spawn(
-        [
-            str(workspace.executable("mwm_plant", "plant_node")),
-            "--ros-args",
-            "-r",
-            f"__ns:={ns}",
-            "-p",
-            f"command_timeout_s:={TIMEOUT}",
-        ],
-        name="plant",
-    ).wait_for_line("plant_node ready", timeout=60)
-    ctl = procs.spawn(
-        [
-            str(workspace.executable("mwm_hst_controller", "controller_node")),
-            "--ros-args",
-            "-r",
-            f"__ns:={ns}",
-        ],
-        name="controller",
-    )
-    ctl.wait_for_line("controller_node ready", timeout=60)
+    spawn_node(procs, workspace, "mwm_plant", "plant_node", ns, {"command_timeout_s": TIMEOUT})
+    ctl = spawn_node(procs, workspace, "mwm_hst_controller", "controller_node", ns)
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
         op = OperatorInput(direction=1, accelerator_pedal=0.8)
 

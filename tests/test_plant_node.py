@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 
 import pytest
+from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
@@ -18,13 +19,10 @@ from mwm_plant.physics import Plant
 pytestmark = pytest.mark.ros_graph
 
 
-def start_plant(procs: ProcessGroup, workspace: Workspace, ns: str, *params: str):
-    args = [str(workspace.executable("mwm_plant", "plant_node")), "--ros-args", "-r", f"__ns:={ns}"]
-    for p in params:
-        args += ["-p", p]
-    proc = procs.spawn(args, name=f"plant{ns}")
-    proc.wait_for_line("plant_node ready", timeout=60)
-    return proc
+def start_plant(procs: ProcessGroup, workspace: Workspace, ns: str, *params: str) -> None:
+    spawn_node(
+        procs, workspace, "mwm_plant", "plant_node", ns, dict(p.split(":=", 1) for p in params)
+    )
 
 
 @pytest.fixture
