@@ -57,3 +57,18 @@ def test_mode_b_live_recorded_equals_offline(
     assert live["fuel_l"] == pytest.approx(off["fuel_l"], rel=0.01)
     assert live["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
     assert os.path.isdir(bag) and (bag / "metadata.yaml").is_file()
+    # an independent reader: plain MCAP with the ROS 2 decoder (what rosbag2's MCAP storage
+    # plugin reads), from the schemas stored in the file
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        schemas = {s.name for s in reader.get_summary().schemas.values()}
+        assert "mwm_interfaces/msg/MachineState" in schemas
+        last = None
+        for _schema, _channel, _msg, decoded in reader.iter_decoded_messages(
+            topics=["/cycle/machine_state"]
+        ):
+            last = decoded
+        assert last is not None and last.sim_time == pytest.approx(t[-1])

@@ -76,7 +76,8 @@ def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]
         for k in r:
             if k not in keys:
                 keys.append(k)
-    cols = {k: [r.get(k, math.nan) for r in rows] for k in keys}
+    # inputs not received yet (the first states of a run) count as zero / false
+    cols = {k: [r.get(k, 0.0) for r in rows] for k in keys}
     if cols:
         cols["route_s"] = cols["distance"]
     return cols, counts
