@@ -175,6 +175,7 @@ class PlantNode(Node):
         self.srv_reset = self.create_service(Trigger, "reset", self._on_reset)
 
         # counters and watchdog
+        self.states_published = 0
         self.rejected_commands = 0
         self.rejected_environment = 0
         self.commands = 0
@@ -460,6 +461,7 @@ class PlantNode(Node):
         msg.header.stamp = stamp
         msg.header.frame_id = "base_link"
         self.pub_state.publish(msg)
+        self.states_published += 1
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
@@ -500,6 +502,7 @@ class PlantNode(Node):
             "command_timeout": str(self.cmd_timed_out),
             "command_timeouts": str(self.timeouts),
             "commands_received": str(self.commands),
+            "states_published": str(self.states_published),
             "rejected_commands": str(self.rejected_commands),
             "rejected_environment": str(self.rejected_environment),
             "lockstep_timeouts": str(self.lockstep_timeouts),
