@@ -1,0 +1,75 @@
+#!/usr/bin/env python3
+"""Soak test of the recording: the live graph in real time with recorder_node for --seconds
+(default 600), then a check that no machine_state was lost.
+
+    source ros2_ws/install/setup.bash
+    python src/mwm_bringup/benchmarks/soak_record.py [--seconds 600] [--out DIR]
+
+The plant counts the states it publishes (diagnostics: states_published). For the last plant
+diagnostics message in the recording, the recorded machine_state messages stamped before it
+must be exactly that many. Prints the counts, the overruns and the message rates.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from mwm_bringup.bagio import read_messages
+from mwm_bringup.graph import GraphConfig
+from mwm_bringup.run import run_graph
+
+
+def _ns(stamp: object) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)  # type: ignore[attr-defined]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=600.0)
+    ap.add_argument("--out", default="")
+    ap.add_argument("--domain", type=int, default=96)
+    a = ap.parse_args()
+    os.environ["ROS_DOMAIN_ID"] = str(a.domain)
+    out = Path(a.out or tempfile.mkdtemp(prefix="mwm-soak-"))
+    bag = out / "bag"
+    cfg = GraphConfig(scenario="", lockstep=False, record=str(bag), namespace="/soak")
+    code = run_graph(cfg, duration=a.seconds, log_dir=out / "logs", quiet=True)
+    if code != 0:
+        print(f"soak: graph failed ({code}); logs in {out / 'logs'}", file=sys.stderr)
+        return 1
+    states: list[int] = []
+    diags: list[tuple[int, dict[str, str]]] = []
+    counts: dict[str, int] = {}
+    for topic, _t, msg in read_messages(bag):
+        counts[topic] = counts.get(topic, 0) + 1
+        if topic.endswith("/machine_state"):
+            states.append(_ns(msg.header.stamp))
+        elif topic.endswith("/diagnostics"):
+            for st in msg.status:
+                if "plant" in st.name:
+                    diags.append((_ns(msg.header.stamp), {kv.key: kv.value for kv in st.values}))
+    t_d, last = diags[-1]
+    published = int(last["states_published"])
+    recorded = sum(1 for s in states if s <= t_d)
+    wall = (states[-1] - states[0]) * 1e-9
+    print(f"soak: {a.seconds:.0f} s real time, recording in {bag}")
+    for k, v in sorted(counts.items()):
+        print(f"  {k:32s} {v:8d} messages  {v / wall:7.1f} /s")
+    print(
+        f"  plant: {published} states published up to its last diagnostics, "
+        f"{recorded} recorded -> {published - recorded} lost"
+    )
+    print(
+        f"  plant: {last['overruns']} overruns, tick period p50/p99/max "
+        f"{last['tick_period_p50_ms']}/{last['tick_period_p99_ms']}/"
+        f"{last['tick_period_max_ms']} ms (last minute)"
+    )
+    return 0 if recorded == published else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
