@@ -152,11 +152,15 @@ def main() -> int:
     print(f"  plant tick cost             {float(d['tick_cost_us']):.0f} us per tick")
     for k, v in cpu.items():
         print(f"  CPU {k:40s} {v * 100:.1f} % of one core")
+    lat = lat[1:]  # the first change meets the graph still settling after discovery
     if lat:
         print(
             f"  command -> state latency    p50 {statistics.median(lat) * 1e3:.1f} ms, "
-            f"p99 {pct(lat, 0.99) * 1e3:.1f} ms ({len(lat)} changes)"
+            f"p90 {pct(lat, 0.9) * 1e3:.1f} ms, max {max(lat) * 1e3:.1f} ms "
+            f"({len(lat)} pedal changes)"
         )
+        if os.environ.get("MWM_BENCH_VERBOSE"):
+            print("  latencies [ms]:", " ".join(f"{x * 1e3:.1f}" for x in lat))
     return 0
 
 
