@@ -54,3 +54,35 @@ def test_killed_controller_pump_neutral_machine_at_rest(
         assert time.monotonic() - t_kill < 10
         d = probe.last_diag()
         assert d["command_timeout"] == "True" and int(d["command_timeouts"]) >= 1
+
+
+def test_silent_cab_neutral_and_hold(
+    procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    """The operator input stops (cab unplugged) while driving: after operator_timeout_s the
+    controller goes to neutral, the machine stops and the hold brake holds it."""
+    ns = "/cab"
+    spawn_node(procs, workspace, "mwm_plant", "plant_node", ns)
+    spawn_node(
+        procs, workspace, "mwm_hst_controller", "controller_node", ns, {"operator_timeout_s": 0.5}
+    )
+    with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
+        op = OperatorInput(direction=1, accelerator_pedal=0.8)
+
+        def drive() -> None:
+            op.header.stamp = probe.node.get_clock().now().to_msg()
+            probe.pub_op.publish(op)
+
+        probe.wait_for(
+            lambda: probe.states and probe.states[-1].velocity > 1.0, timeout=60, action=drive
+        )
+        t0 = probe.states[-1].sim_time
+        probe.spin_for(6.0)  # no operator input any more
+        after = [s for s in probe.states if s.sim_time > t0]
+        still = [s for s in after if s.sim_time < t0 + 0.4]
+        assert min(s.pump_displacement_ratio for s in still) > 0.5  # within the timeout: as before
+        assert after[-1].pump_displacement_ratio == pytest.approx(0.0, abs=1e-3)
+        assert abs(after[-1].velocity) < 0.01
+        assert after[-1].front_brake_torque > 0.0  # the hold brake
+        d = probe.last_diag("HST controller")
+        assert d["operator_input_timeout"] == "True"

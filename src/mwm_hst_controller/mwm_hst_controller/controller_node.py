@@ -163,6 +163,8 @@ class ControllerNode(Node):
         self.controller = HstController(params)
         self._op = OperatorCommand()  # neutral until the first good OperatorInput
         self._op_received = False
+        self._op_t: float | None = None  # node-clock time of the last OperatorInput
+        self._op_stale = False
         self._last_rejection = ""
         self._state: MachineState | None = None
         self._state_t: float | None = None
@@ -291,6 +293,10 @@ class ControllerNode(Node):
             return
         self._op = op
         self._op_received = True
+        self._op_t = self._now()
+        if self._op_stale:
+            self.get_logger().info("operator input back")
+        self._op_stale = False
         if self.lockstep:
             key = _stamp_ns(msg)
             self._ls_ops[key] = op
@@ -348,6 +354,19 @@ class ControllerNode(Node):
             or t - self._state_t > self.node_params.state_timeout_s
         )
         self._invalid_state = False
+        timeout = self.node_params.operator_timeout_s
+        if (
+            timeout > 0.0
+            and self._op_t is not None
+            and t - self._op_t > timeout
+            and not self._op_stale
+        ):
+            # the cab went silent: a stuck pedal must not stay in force
+            self._op_stale = True
+            self._op = OperatorCommand(drive_mode=self._op.drive_mode)
+            self.get_logger().warning(
+                f"no operator input for {timeout:g} s: neutral with the hold brake"
+            )
         if stale or self._state is None:
             out = self.controller.safe_output(stale=True)
         else:
@@ -418,6 +437,9 @@ class ControllerNode(Node):
         elif self._invalid_state:
             diag.level = DiagnosticStatus.ERROR
             diag.message = "plant state invalid (NaN/inf): safe output"
+        elif self._op_stale:
+            diag.level = DiagnosticStatus.WARN
+            diag.message = "operator input timeout: neutral, hold brake"
         elif s.supply_limited:
             diag.level = DiagnosticStatus.WARN
             diag.message = "supply limited: a solenoid current cannot be reached"
@@ -446,6 +468,7 @@ class ControllerNode(Node):
             "rejected_inputs": str(self.controller.rejected_inputs),
             "last_rejection": self._last_rejection,
             "operator_input_received": str(self._op_received),
+            "operator_input_timeout": str(self._op_stale),
             "last_shift_event": self._last_shift_event,
             "control_ticks": str(self._ticks),
         }
