@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from . import layout as L
+from .engine import friction_torque, full_load_torque, indicated_efficiency
 
 RPM = 2.0 * math.pi / 60.0
 BAR = 1.0e5
@@ -623,62 +624,24 @@ def to_yaml(values: Mapping[str, float]) -> str:
 
 
 # ----------------------------------------------------------------------------- packing
-def full_load_torque(v: Mapping[str, float], w: float) -> float:
-    """Full-load torque curve [N m] at speed w [rad/s] (same formula as the kernel)."""
-    pmax = v["engine.max_power_kw"] * 1e3
-    wmax = v["engine.max_speed_rpm"] * RPM
-    wpk = v["engine.peak_torque_speed_rpm"] * RPM
-    trat = pmax / wmax
-    tpk = trat * (1.0 + v["engine.torque_rise"])
-    k = (1.0 - trat / tpk) / (wmax - wpk) ** 2
-    if w <= wmax:
-        return max(tpk * (1.0 - k * (w - wpk) ** 2), 0.0)
-    return max(trat * (1.0 - (w - wmax) / (0.08 * wmax)), 0.0)
-
-
-def friction_torque(v: Mapping[str, float], w: float) -> float:
-    """Friction torque while firing [N m], linear in speed (same formula as the kernel)."""
-    pmax = v["engine.max_power_kw"] * 1e3
-    wmax = v["engine.max_speed_rpm"] * RPM
-    wmin = v["engine.min_speed_rpm"] * RPM
-    t1 = v["engine.friction_power_min_pct"] * 0.01 * pmax / wmin
-    t2 = v["engine.friction_power_max_pct"] * 0.01 * pmax / wmax
-    return max(t1 + (t2 - t1) * (w - wmin) / (wmax - wmin), 0.0)
-
-
-def shuffle_torque(v: Mapping[str, float], w: float) -> float:
-    """Friction / shuffle (braking) torque [N m], linear in speed (Table A.1 10 % ... 60 %)."""
-    pmax = v["engine.max_power_kw"] * 1e3
-    wmax = v["engine.max_speed_rpm"] * RPM
-    wmin = v["engine.min_speed_rpm"] * RPM
-    t1 = v["engine.brake_power_min_pct"] * 0.01 * pmax / wmin
-    t2 = v["engine.brake_power_max_pct"] * 0.01 * pmax / wmax
-    return max(t1 + (t2 - t1) * (w - wmin) / (wmax - wmin), 0.0)
-
-
-def _eta_shape(v: Mapping[str, float], w: float) -> float:
-    wmax = v["engine.max_speed_rpm"] * RPM
-    wb = v["engine.bsfc_best_speed_rpm"] * RPM
-    return 1.0 - v["engine.bsfc_speed_falloff"] * ((w - wb) / wmax) ** 2
-
-
-def indicated_efficiency_peak(v: Mapping[str, float]) -> float:
+def indicated_efficiency_peak(p: np.ndarray, bsfc_min: float) -> float:
     """Indicated efficiency at the best speed so that the map's minimum is bsfc_min.
 
+    ``p`` is the packed parameter vector (its eta_0 entry is not used), ``bsfc_min`` in kg/J.
     Effective BSFC at full load is (T_full + T_fe) / (T_full * eta_i(n) * LHV); partial rack
     only raises it (the friction share grows), so the map minimum lies on the full-load line.
+    The curves are the kernel's own (engine.py).
     """
-    wmin = v["engine.min_speed_rpm"] * RPM
-    wmax = v["engine.max_speed_rpm"] * RPM
+    shape_p = p.copy()
+    shape_p[L.P_E_ETA0] = 1.0  # indicated_efficiency() then gives the speed shape alone
     best = math.inf
-    for w in np.linspace(wmin, wmax, 2001):
-        tf = full_load_torque(v, float(w))
-        shape = _eta_shape(v, float(w))
-        if tf <= 0.0 or shape <= 0.0:
+    for w in np.linspace(p[L.P_E_WMIN], p[L.P_E_WMAX], 2001):
+        tf = full_load_torque(float(w), p)
+        if tf <= 0.0:
             continue
-        best = min(best, (tf + friction_torque(v, float(w))) / (tf * shape))
-    bsfc = v["engine.bsfc_min_g_kwh"] * 1e-3 / 3.6e6
-    eta0 = best / (bsfc * v["engine.fuel_lhv_mj_kg"] * 1e6)
+        shape = indicated_efficiency(float(w), shape_p)
+        best = min(best, (tf + friction_torque(float(w), p)) / (tf * shape))
+    eta0 = best / (bsfc_min * p[L.P_E_LHV])
     if not 0.05 < eta0 < 0.75:
         raise ParameterError(
             f"parameters: 'engine.bsfc_min_g_kwh' gives an indicated efficiency of {eta0:.3f},"
@@ -705,7 +668,6 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
     p[L.P_E_BRMIN] = si["engine.brake_power_min_pct"]
     p[L.P_E_FRMAX] = si["engine.friction_power_max_pct"]
     p[L.P_E_FRMIN] = si["engine.friction_power_min_pct"]
-    p[L.P_E_ETA0] = indicated_efficiency_peak(v)
     p[L.P_E_WBEST] = si["engine.bsfc_best_speed_rpm"]
     p[L.P_E_ETAK] = si["engine.bsfc_speed_falloff"]
     p[L.P_E_LHV] = si["engine.fuel_lhv_mj_kg"]
@@ -785,4 +747,5 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
     p[L.P_B_G] = si["body.gravity_m_s2"]
     p[L.P_B_PX] = si["body.payload_ahead_of_front_axle_m"]
     p[L.P_B_PH] = si["body.payload_height_m"]
+    p[L.P_E_ETA0] = indicated_efficiency_peak(p, si["engine.bsfc_min_g_kwh"])
     return p

@@ -96,10 +96,8 @@ class Plant:
         self.u[L.U_WREQ] = self.p[L.P_E_WIDL]
         self._remainder = 0.0
         self.set_environment(surface=self.surface, payload_mass=0.0)
-        self.x[L.X_PAYLOAD] = 0.0
-        self.x[L.X_E_KE0] = kinetic_energy(self.x, self.p) + hydraulic_energy(self.x, self.p)
         self.y[:] = 0.0
-        run(self.x, self.u, self.p, self.y, 0)
+        run(self.x, self.u, self.p, self.y, 0)  # compiles (or loads) the kernel now, not at a tick
 
     def set_command(
         self,
@@ -203,7 +201,7 @@ class Plant:
     # ------------------------------------------------------------------ outputs
     def energy(self) -> dict[str, float]:
         """Energy bookkeeping since reset [J] and the balance residual."""
-        x, y = self.x, self.y
+        x = self.x
         e = {name: float(x[i]) for name, i in ENERGY_KEYS}
         ke = float(kinetic_energy(x, self.p))
         eh = float(hydraulic_energy(x, self.p))
@@ -212,7 +210,6 @@ class Plant:
         e["hydraulic_energy"] = eh
         stored = ke + eh - float(x[L.X_E_KE0]) + e["potential_energy"]
         e["balance_error"] = e["engine_work"] - sum(e[k] for k in LOSS_KEYS) - stored
-        del y
         return e
 
     def state(self) -> dict[str, Any]:
