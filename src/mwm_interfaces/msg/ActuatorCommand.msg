@@ -10,3 +10,5 @@ uint8 gear_request                  # 1 or 2; 0 = keep the engaged gear
 float64 brake_torque_front          # [N m] service brake torque, front axle, >= 0
 float64 brake_torque_rear           # [N m] service brake torque, rear axle, >= 0
 bool diff_lock                      # request the central differential lock
+bool park_brake_release             # true = release the spring-applied park brake (hydraulic release
+                                    # pressure on); false, an absent or a stale command = park brake applied

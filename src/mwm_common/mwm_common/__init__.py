@@ -1,0 +1,6 @@
+"""Shared core of the mwm-hil nodes.
+
+- `mwm_common.errors`: `UserError` (a configuration or input error of the user: one console line
+  naming the key and what is allowed, exit code 2) and small validators. Plain Python, no ROS.
+- `mwm_common.node_main`: `run_node`, the one entry-point shape of every node (rclpy).
+"""

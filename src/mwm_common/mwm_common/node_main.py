@@ -1,0 +1,96 @@
+"""`run_node`: the one entry-point shape of every node of the graph.
+
+    def main(args: list[str] | None = None) -> int:
+        return run_node("plant_node", PlantNode, args)
+
+- `rclpy.init` failures caused by the user (a parameter file that does not parse) and errors while
+  the node is built (`UserError`, `ValueError`, rclpy's parameter exceptions such as
+  `-p rate_hz:=fast` for a double) print ONE line, ``<node>: <what is wrong>``, to stderr and return
+  exit code 2; no traceback.
+- Parameters given (``-p``, ``--params-file``) but not declared by the node are refused the same
+  way, naming the closest declared name (a misspelt ``-p lockstp:=true`` must not run silently).
+- SIGINT / SIGTERM (rclpy's handlers) and Ctrl-C end the spin; the node is destroyed and rclpy shut
+  down, exit code 0. `SystemExit(code)` raised by a node callback ends the node with that code.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from collections.abc import Callable
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from .errors import EXIT_USER_ERROR, UserError, unknown_keys_message
+
+# parameters every rclpy node may receive without declaring them itself
+_ALWAYS_ALLOWED = re.compile(r"^(use_sim_time|start_type_description_service|qos_overrides\..*)$")
+
+
+def init_error_text(exc: BaseException) -> str:
+    """rcl's init error without its C source locations, e.g. "Couldn't parse params file:
+    '--params-file bad.yaml'. Error: Error parsing a event near line 3"."""
+    text = str(exc).replace("failed to initialize rcl: ", "")
+    text = re.sub(r",? at /[^,]*?\.c:\d+", "", text)
+    return " ".join(text.split())
+
+
+def undeclared_parameters(node: Node) -> list[str]:
+    """Names given to the node (command line or parameter file) that it did not declare."""
+    overrides = getattr(node, "_parameter_overrides", {})
+    return sorted(
+        name
+        for name in overrides
+        if not node.has_parameter(name) and not _ALWAYS_ALLOWED.match(name)
+    )
+
+
+def check_declared(node: Node) -> None:
+    """UserError naming every parameter given to ``node`` that it does not declare."""
+    unknown = undeclared_parameters(node)
+    if unknown:
+        known = [n for n in node._parameters if not _ALWAYS_ALLOWED.match(n)]  # noqa: SLF001
+        raise UserError(unknown_keys_message("parameter", unknown, known))
+
+
+def run_node(
+    name: str,
+    make_node: Callable[[], Node],
+    args: list[str] | None = None,
+    spin: Callable[[Node], None] | None = None,
+) -> int:
+    """Initialise rclpy, build the node, spin it until shutdown; return the exit code."""
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:  # RCLError: e.g. a parameter file that does not parse
+        print(f"{name}: {init_error_text(exc)}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    node: Node | None = None
+    code = 0
+    try:
+        node = make_node()
+        check_declared(node)
+        (spin or rclpy.spin)(node)
+    except (UserError, ValueError, ParameterException) as exc:
+        print(f"{name}: {one_line(exc)}", file=sys.stderr)
+        code = EXIT_USER_ERROR
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except (KeyboardInterrupt, ExternalShutdownException, RuntimeError):
+                pass
+        rclpy.try_shutdown()
+    return code
+
+
+def one_line(exc: BaseException) -> str:
+    """The exception's message on one line."""
+    return " ".join(str(exc).split()) or type(exc).__name__
