@@ -11,6 +11,10 @@
   way, naming the closest declared name (a misspelt ``-p lockstp:=true`` must not run silently).
 - SIGINT / SIGTERM (rclpy's handlers) and Ctrl-C end the spin; the node is destroyed and rclpy shut
   down, exit code 0. `SystemExit(code)` raised by a node callback ends the node with that code.
+
+`counting(gaps, callback)` wraps a subscription callback so that messages lost before it (DDS
+queue overflow under a flood) are counted in a `mwm_common.counters.SequenceGaps`; report
+``gaps.received`` / ``gaps.lost`` in the node's diagnostics.
 """
 
 from __future__ import annotations
@@ -18,12 +22,14 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable
+from typing import Any
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from .counters import SequenceGaps
 from .errors import EXIT_USER_ERROR, UserError, unknown_keys_message
 
 # parameters every rclpy node may receive without declaring them itself
@@ -94,3 +100,15 @@ def run_node(
 def one_line(exc: BaseException) -> str:
     """The exception's message on one line."""
     return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def counting(gaps: SequenceGaps, callback: Callable[[Any], None]) -> Callable[[Any, Any], None]:
+    """A two-argument subscription callback that books each message's publication sequence number
+    in ``gaps`` (messages lost in DDS queues under a flood) and then calls ``callback(msg)``."""
+
+    def on_message(msg: Any, info: Any) -> None:
+        seq = info.get("publication_sequence_number") if isinstance(info, dict) else None
+        gaps.add(seq)
+        callback(msg)
+
+    return on_message
