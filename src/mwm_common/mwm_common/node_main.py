@@ -102,13 +102,18 @@ def one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def counting(gaps: SequenceGaps, callback: Callable[[Any], None]) -> Callable[[Any, Any], None]:
+def counting(
+    gaps: SequenceGaps,
+    callback: Callable[[Any], None],
+    publishers: Callable[[], int] = lambda: 1,
+) -> Callable[[Any, Any], None]:
     """A two-argument subscription callback that books each message's publication sequence number
-    in ``gaps`` (messages lost in DDS queues under a flood) and then calls ``callback(msg)``."""
+    in ``gaps`` (messages lost in DDS queues under a flood) and then calls ``callback(msg)``.
+    ``publishers``: the topic's publisher count (e.g. ``lambda: sub.get_publisher_count()``)."""
 
     def on_message(msg: Any, info: Any) -> None:
         seq = info.get("publication_sequence_number") if isinstance(info, dict) else None
-        gaps.add(seq)
+        gaps.add(seq, publishers())
         callback(msg)
 
     return on_message
