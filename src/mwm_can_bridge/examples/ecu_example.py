@@ -8,9 +8,11 @@ python-can talks to the bus. It
    Claimed, gives up if a lower NAME claims the same address),
 2. reads EEC1 (engine speed), CCVS1 (wheel-based speed) and HSTS2 (signed speed),
 3. sends TSC1 (requested engine speed, 10 ms), HCMD1 (solenoid currents, 10 ms) and
-   HCMD2 (brake torque, 20 ms) following a drive profile, e.g. ``forward:4,reverse:4,stop:3``:
-   forward = EDC A current, reverse = EDC B current, stop = both 0 mA plus the service brakes,
-   idle = both 0 mA, no brakes.
+   HCMD2 (brake torque, park brake release, 20 ms) following a drive profile, e.g.
+   ``forward:4,reverse:4,stop:3``:
+   forward = EDC A current, reverse = EDC B current, stop = both 0 mA plus the service brakes
+   and the park brake applied (HCMD2 ParkBrakeReleaseRq 0), idle = both 0 mA, no brakes; in
+   every phase but stop the park brake is released (ParkBrakeReleaseRq 1).
 
 Every 0.1 s it prints a JSON line with what it reads; at the end of each phase a ``phase_end``
 line; ``READY`` once its address is claimed and ``DONE`` at the end (then it exits, so its
@@ -162,6 +164,7 @@ class Ecu:
             edc_a = a.edc_ma if phase == "forward" else 0.0
             edc_b = a.edc_ma if phase == "reverse" else 0.0
             brake = a.brake_nm if phase == "stop" else 0.0
+            park_release = 0 if phase == "stop" else 1  # 1 release, 0 apply the park brake
             while time.monotonic() < end:
                 now = time.monotonic()
                 if now >= next_fast:
@@ -179,7 +182,12 @@ class Ecu:
                 if now >= next_slow:
                     self.send(
                         "HCMD2",
-                        {"BrakeTorqueFrontRq": brake, "BrakeTorqueRearRq": brake, "DiffLockRq": 0},
+                        {
+                            "BrakeTorqueFrontRq": brake,
+                            "BrakeTorqueRearRq": brake,
+                            "DiffLockRq": 0,
+                            "ParkBrakeReleaseRq": park_release,
+                        },
                     )
                     next_slow += 0.020
                 if now >= next_report:

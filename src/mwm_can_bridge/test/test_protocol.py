@@ -4,6 +4,7 @@ the bridge core, all in-process with a fake transmit function and explicit time.
 from __future__ import annotations
 
 import math
+import time
 
 import can
 import pytest
@@ -305,20 +306,161 @@ def test_ecu_commands_to_actuator_command(codec: J1939Codec) -> None:
     assert h.last("EEC1")["SrcAddrOfControllingDevForEngCtrl"] == 0x27
 
 
-def test_na_and_error_currents_are_zero_out_of_range_rejected(codec: J1939Codec) -> None:
+def test_na_and_error_currents_are_zero_out_of_range_saturated(codec: J1939Codec) -> None:
     h = Harness(codec)
     _currents(h, 600.0, 0.0, 450.0)
     h.rx("HCMD1", {"EdcCurrentA": NA, "EdcCurrentB": ERROR, "D8Current": 400.0}, dest=0x03)
     cmd = h.commands[-1]
     assert (cmd.pump_current_a, cmd.pump_current_b) == (0.0, 0.0)
     assert cmd.motor_current == pytest.approx(0.4)
+    # a current above its limit saturates to it (as a solenoid driver would), the rest of the
+    # frame is kept; the frame is not rejected
+    raw = (9300).to_bytes(2, "little") + bytes(2) + (4000).to_bytes(2, "little") + b"\xff\xff"
+    h.rx_raw(0x0CEF0327, raw)  # EDC A 930 mA > 920, EDC B 0, D8 400 mA
+    cmd = h.commands[-1]
+    assert cmd.pump_current_a == pytest.approx(0.920) and cmd.pump_current_b == 0.0
+    assert cmd.motor_current == pytest.approx(0.400)
+    raw = bytes(2) + (0xFAFF).to_bytes(2, "little") + (7510).to_bytes(2, "little") + b"\xff\xff"
+    h.rx_raw(0x0CEF0327, raw)  # EDC B 6425.5 mA (top of the data range), D8 751 mA > 750
+    cmd = h.commands[-1]
+    assert (cmd.pump_current_a, cmd.pump_current_b) == (0.0, pytest.approx(0.920))
+    assert cmd.motor_current == pytest.approx(0.750)
+    assert h.bridge.clamped["HCMD1.EdcCurrentA"] == 1
+    assert h.bridge.clamped["HCMD1.EdcCurrentB"] == 1
+    assert h.bridge.clamped["HCMD1.D8Current"] == 1
+    assert h.bridge.events["HCMD1_rejected_out_of_range"] == 0
+    diag = {d.name: d for d in h.bridge.diagnostics(h.t)}
+    assert diag["command timeout"].level == 1, diag["command timeout"]
+    assert "saturated" in diag["command timeout"].message
+    assert diag["rx errors"].values["clamped.HCMD1.D8Current"] == "1"
+
+
+def test_tsc1_speed_saturates_to_the_governor_range(codec: J1939Codec) -> None:
+    h = Harness(codec)
+    for rpm, expect in ((3000.0, 251.3), (500.0, 89.0), (1800.0, 1800.0 * math.pi / 30.0)):
+        h.rx("TSC1", {"EngOverrideCtrlMode": 1, "EngRqedSpeed_SpeedLimit": rpm}, dest=0)
+        _currents(h, 0.0, 0.0, 0.0)
+        assert h.commands[-1].engine_speed_request == pytest.approx(expect), rpm
+    assert h.bridge.clamped["TSC1.EngRqedSpeed_SpeedLimit"] == 2
+    assert h.bridge.rxcmd["TSC1"].last == h.t  # accepted, it refreshes the timeout
+
+
+def _hcmd2(h: Harness, front: Value, rear: Value, park: Value, lock: Value = 0) -> None:
+    h.rx(
+        "HCMD2",
+        {
+            "BrakeTorqueFrontRq": front,
+            "BrakeTorqueRearRq": rear,
+            "DiffLockRq": lock,
+            "ParkBrakeReleaseRq": park,
+        },
+    )
+
+
+def test_hcmd2_park_brake_release_coding(codec: J1939Codec) -> None:
+    h = Harness(codec)
+    # byte 5 bits 3-4 (DBC start bit 34): 01 = release; diff lock 00 in bits 1-2
+    fid, data = codec.encode(
+        "HCMD2",
+        {"BrakeTorqueFrontRq": 0, "BrakeTorqueRearRq": 0, "DiffLockRq": 0, "ParkBrakeReleaseRq": 1},
+        source=0x27,
+    )
+    assert fid == 0x0CFF3027 and data[4] == 0b11110100
+    _currents(h, 0.0, 0.0, 0.0)
+    assert h.commands[-1].park_brake_release is False  # no HCMD2 yet: applied
+    for code, release in ((1, True), (0, False), (2, False), (3, True)):
+        raw = bytearray(data)
+        raw[4] = 0xF0 | (code << 2)  # diff lock 00, park brake code
+        h.rx_raw(0x0CFF3027, bytes(raw))
+        _currents(h, 0.0, 0.0, 0.0)
+        assert h.commands[-1].park_brake_release is release, code
+    _hcmd2(h, 0, 0, NA)  # an ECU that does not know the signal: all ones, released
+    _currents(h, 0.0, 0.0, 0.0)
+    assert h.commands[-1].park_brake_release is True
+
+
+def test_hcmd2_brakes_pass_through_and_unreadable_brakes_hold(codec: J1939Codec) -> None:
+    h = Harness(codec)
+    # emergency stop: 0 mA and 25 kN m on both axles (above any plant limit): passed on, the
+    # plant saturates it to its maximum brake torque
+    _hcmd2(h, 25000, 25000, 0)
+    _currents(h, 0.0, 0.0, 0.0)
+    cmd = h.commands[-1]
+    assert (cmd.brake_torque_front, cmd.brake_torque_rear) == (25000.0, 25000.0)
+    assert cmd.park_brake_release is False
+    # a brake request that cannot be read: the frame is rejected, the last request holds
+    h.run(0.02)
+    _hcmd2(h, NA, 3000, 1)
+    _hcmd2(h, 3000, ERROR, 1)
+    _currents(h, 0.0, 0.0, 0.0)
+    cmd = h.commands[-1]
+    assert (cmd.brake_torque_front, cmd.brake_torque_rear) == (25000.0, 25000.0)
+    assert cmd.park_brake_release is False
+    assert h.bridge.events["HCMD2_rejected_brake_na_or_error"] == 2
+    diag = {d.name: d for d in h.bridge.diagnostics(h.t)}
+    assert diag["command timeout"].level == 1 and "rejected" in diag["command timeout"].message
+
+
+def test_every_safe_command_applies_the_park_brake(codec: J1939Codec) -> None:
+    h = Harness(codec)
+    for _ in range(10):  # driving: HCMD1 every 10 ms, HCMD2 (release) every 20 ms
+        _currents(h, 700.0, 0.0, 400.0)
+        _hcmd2(h, 0, 0, 1)
+        h.run(0.010)
+    assert h.commands[-1].park_brake_release is True
+    assert {d.name: d for d in h.bridge.diagnostics(h.t)}["command timeout"].values[
+        "park_brake"
+    ] == "released"
+    # HCMD2 stops, HCMD1 goes on: after the 60 ms HCMD2 timeout the park brake is applied
+    for _ in range(8):
+        _currents(h, 700.0, 0.0, 400.0)
+        h.run(0.010)
+    assert h.bridge.rxcmd["HCMD2"].timed_out
+    cmd = h.commands[-1]
+    assert cmd.pump_current_a == pytest.approx(0.7) and cmd.park_brake_release is False
+    # HCMD2 back, then the ECU falls silent: HCMD1 timeout -> safe command, park brake applied
+    _hcmd2(h, 0, 0, 1)
+    _currents(h, 700.0, 0.0, 400.0)
+    assert h.commands[-1].park_brake_release is True
     n = len(h.commands)
-    raw = (9300).to_bytes(2, "little") + bytes(4) + b"\xff\xff"  # EDC A 930 mA > 920
-    h.rx_raw(0x0CEF0327, raw)
-    raw = bytes(4) + (7510).to_bytes(2, "little") + b"\xff\xff"  # D8 751 mA > 750
-    h.rx_raw(0x0CEF0327, raw)
-    assert len(h.commands) == n  # rejected: no new command
-    assert h.bridge.events["HCMD1_rejected_out_of_range"] == 2
+    h.run(0.2)
+    safe = h.commands[n:]
+    assert len(safe) >= 15  # every 10 ms after the 30 ms timeout
+    for cmd in safe:
+        assert (cmd.pump_current_a, cmd.pump_current_b, cmd.motor_current) == (0.0, 0.0, 0.0)
+        assert cmd.park_brake_release is False
+    assert (
+        "park brake applied"
+        in {d.name: d for d in h.bridge.diagnostics(h.t)}["command timeout"].message
+    )
+
+
+def test_invalid_identifier_is_ignored_not_masked(codec: J1939Codec) -> None:
+    h = Harness(codec)
+    n_ac = len(h.frames("AC"))
+    # 0xC4EE0400 masked to 29 bit is 0x04EE0400: Address Claimed from SA 0x00 with NAME 0,
+    # which would beat the emulated engine's NAME
+    h.rx_raw(0xC4EE0400, bytes(8))
+    h.rx_raw(0x800, bytes(8), extended=False)  # 11-bit ID out of range
+    h.run(0.3)
+    assert h.bridge.dispatcher.errors["bad_id"] == 2
+    assert h.bridge.dispatcher.rx["AC"] == 0
+    assert {d.name: d for d in h.bridge.diagnostics(h.t)}["address claim"].level == 0
+    assert set(h.bridge.claim_states().values()) == {ClaimState.CLAIMED}
+    assert len(h.frames("AC")) == n_ac
+    assert h.bridge.events["address_conflict"] == 0
+    # the same claim with a valid identifier does take the address (J1939-81): the test can fail
+    h.rx_raw(0x04EE0400, bytes(8))
+    h.run(0.3)
+    assert h.bridge.claim_states()["engine"] is ClaimState.CANNOT_CLAIM
+
+
+def test_mirror_mode_sends_the_park_brake_release(codec: J1939Codec) -> None:
+    h = Harness(codec, mode=Mode.MIRROR)
+    for release, code in ((True, 1), (False, 0)):
+        h.bridge.update_command(Command(park_brake_release=release), h.t)
+        h.run(0.03)
+        assert h.last("HCMD2")["ParkBrakeReleaseRq"] == code
 
 
 def test_command_timeout_safe_state_and_recovery(codec: J1939Codec) -> None:
@@ -476,3 +618,47 @@ def test_mirror_mode_puts_controller_commands_on_the_bus(codec: J1939Codec) -> N
     n = len(h.frames("HCMD2"))
     h.run(0.1)
     assert len(h.frames("HCMD2")) == n
+
+
+# --- receive queue under a flood ---------------------------------------------------------------
+
+
+def _m(fid: int, data: bytes = bytes(8)) -> can.Message:
+    return can.Message(arbitration_id=fid, data=data, is_extended_id=True)
+
+
+def test_coalesce_keeps_the_newest_frame_per_identifier() -> None:
+    from mwm_can_bridge.j1939.runner import coalesce
+
+    h1a, h1b = _m(0x0CEF0327, b"\x01" * 8), _m(0x0CEF0327, b"\x02" * 8)
+    junk = _m(0x18FECA11)
+    ac_x, ac_y, ac_x2 = (
+        _m(0x18EEFF44, b"\x10" * 8),
+        _m(0x18EEFF44, b"\x20" * 8),
+        _m(0x18EEFF44, b"\x10" * 8),
+    )
+    out = coalesce([h1a, junk, h1b, ac_x, ac_y, ac_x2])
+    assert out == [junk, h1b, ac_y, ac_x2]  # claims of different NAMEs on one ID all kept
+    assert coalesce([h1a]) == [h1a]
+
+
+def test_rx_queue_drops_oldest_and_reports_overload() -> None:
+    from mwm_can_bridge.j1939.runner import RxQueue
+
+    q = RxQueue(size=4, wall=lambda: 100.0)
+    for k in range(6):
+        q.put(_m(0x18FF0000 + k))
+    q.put(_m(0x18FF0005))  # same ID as the newest: superseded when taken
+    batch = q.take(0.0)
+    assert [m.arbitration_id & 0xFF for m in batch] == [3, 4, 5]
+    assert (q.dropped_full, q.superseded, q.dropped, q.depth_max) == (3, 1, 4, 4)
+    m = _m(0x18FF0001)
+    m.timestamp = 99.75
+    q.note_age(m)
+    item = q.diag_item(time.monotonic())
+    assert item.level == 1 and "overloaded" in item.message
+    assert item.values["rx_dropped_backlog"] == "4" and item.values["rx_backlog_age_ms"] == "250.0"
+    q.last_drop = time.monotonic() - 5.0
+    item = q.diag_item(time.monotonic())
+    assert item.level == 0 and item.values["rx_backlog_age_ms"] == "0.0"
+    assert item.values["rx_backlog_age_max_ms"] == "250.0"

@@ -30,7 +30,7 @@ from . import mapping
 from .address_claim import AddressClaimer, ClaimAction, ClaimState, Name
 from .busload import BusLoadMeter
 from .codec import DecodedMessage, J1939Codec, Value
-from .dispatcher import RxDispatcher
+from .dispatcher import RxDispatcher, valid_id
 from .ids import GLOBAL_ADDRESS, PGN_ADDRESS_CLAIMED
 from .mapping import Command, OperatorState, PlantState
 from .scheduler import TxScheduler
@@ -99,6 +99,7 @@ class BridgeConfig:
     state_timeout: float = 0.5  # s without machine_state -> transmit "not available"
     operator_timeout: float = 1.0  # s without operator_input -> pedal "not available"
     bitrate: int = 250000
+    recent_window: float = 1.0  # s: diagnostics WARN about saturated/rejected/dropped input
 
     def timeout(self, message: str) -> float:
         return self.command_timeout_periods * self.rx_periods[message]
@@ -178,6 +179,9 @@ class J1939Bridge:
         self.gear_request = 0
         self.brakes = (0.0, 0.0)
         self.diff_lock = False
+        self.park_brake_release = False
+        self.rx_clamped_last: float | None = None  # last received value saturated
+        self.rx_rejected_last: float | None = None  # last command frame rejected
         self._last_safe_publish = -1e9
         self.commands_published = 0
         self.started = False
@@ -244,7 +248,7 @@ class J1939Bridge:
         with self._lock:
             self._outputs = outputs
             self.load.add(now, len(frame.data), frame.is_extended_id)
-            if frame.is_extended_id and not frame.is_error_frame:
+            if frame.is_extended_id and not frame.is_error_frame and valid_id(frame):
                 sa = frame.arbitration_id & 0xFF
                 pgn_pf = (frame.arbitration_id >> 16) & 0xFF
                 if pgn_pf != (PGN_ADDRESS_CLAIMED >> 8) and any(
@@ -311,11 +315,16 @@ class J1939Bridge:
             r.timed_out = False
             LOG.info("%s from 0x%02X: command stream (re)started", name, msg.source)
 
+    def _count_clamped(
+        self, message: str, signals: tuple[str, ...] | list[str], now: float
+    ) -> None:
+        for sig in signals:
+            self.clamped[f"{message}.{sig}"] += 1
+            self.rx_clamped_last = now
+
     def _on_hcmd1(self, msg: DecodedMessage, now: float) -> None:
         res = mapping.currents_from_signals(msg)
-        if res.reject is not None:
-            self.events[f"HCMD1_rejected_{res.reject}"] += 1
-            return
+        self._count_clamped("HCMD1", res.clamped, now)
         if res.substituted:
             self.events["HCMD1_na_or_error_channels"] += res.substituted
         self.currents = (res.pump_current_a, res.pump_current_b, res.motor_current)
@@ -323,9 +332,13 @@ class J1939Bridge:
         self._outputs.append(self._command(now))
 
     def _on_tsc1(self, msg: DecodedMessage, now: float) -> None:
-        speed, problem = mapping.speed_request_from_tsc1(msg)
+        speed, problem, clamped = mapping.speed_request_from_tsc1(
+            msg, self.cfg.idle_speed, self.cfg.max_speed
+        )
         if problem is not None:
             self.events[f"TSC1_{problem}"] += 1
+        if clamped:
+            self._count_clamped("TSC1", ("EngRqedSpeed_SpeedLimit",), now)
         self.tsc1_speed = speed
         self._mark_rx("TSC1", msg, now)
 
@@ -337,9 +350,15 @@ class J1939Bridge:
         self._mark_rx("TC1", msg, now)
 
     def _on_hcmd2(self, msg: DecodedMessage, now: float) -> None:
-        front, rear, lock = mapping.brakes_from_hcmd2(msg, self.diff_lock)
-        self.brakes = (front, rear)
-        self.diff_lock = lock
+        res = mapping.brakes_from_hcmd2(msg, self.diff_lock)
+        if res.reject is not None:
+            # the previous brake request (and park brake) holds until the HCMD2 timeout
+            self.events[f"HCMD2_rejected_{res.reject}"] += 1
+            self.rx_rejected_last = now
+            return
+        self.brakes = (res.front, res.rear)
+        self.diff_lock = res.diff_lock
+        self.park_brake_release = res.park_brake_release
         self._mark_rx("HCMD2", msg, now)
 
     # -- command assembly (ECU mode) ---------------------------------------------------
@@ -368,6 +387,8 @@ class J1939Bridge:
         if self._fresh("HCMD2", now):
             cmd.brake_torque_front, cmd.brake_torque_rear = self.brakes
             cmd.diff_lock = self.diff_lock
+            # spring-applied park brake: released only while HCMD1 and HCMD2 are current
+            cmd.park_brake_release = self.park_brake_release and self._fresh("HCMD1", now)
         return cmd
 
     def _publish(self, cmd: Command) -> None:
@@ -567,14 +588,25 @@ class J1939Bridge:
                 elif msgs:
                     lvl = 1
                 vals["commands_published"] = str(self.commands_published)
+                cmd = self._command(now)
+                vals["park_brake"] = "released" if cmd.park_brake_release else "applied"
                 if self.rxcmd["HCMD1"].last is None:
-                    text = "no HCMD1 received yet: safe state (0 mA)"
+                    text = "no HCMD1 received yet: safe state (0 mA, park brake applied)"
                 elif msgs:
                     text = "timeout: " + ", ".join(msgs)
                     if "HCMD1" in msgs:
-                        text += "; safe state (0 mA)"
+                        text += "; safe state (0 mA, park brake applied)"
+                    elif "HCMD2" in msgs:
+                        text += "; park brake applied"
                 else:
                     text = "commands current"
+                recent = self.cfg.recent_window
+                if self.rx_clamped_last is not None and now - self.rx_clamped_last <= recent:
+                    text += "; requests saturated to their range (see clamped.*)"
+                    lvl = max(lvl, 1)
+                if self.rx_rejected_last is not None and now - self.rx_rejected_last <= recent:
+                    text += "; command frames rejected (see event.*_rejected_*)"
+                    lvl = max(lvl, 1)
                 items.append(DiagItem("command timeout", lvl, text, vals))
             vals = {f"rx.{k}": str(v) for k, v in sorted(self.dispatcher.rx.items())}
             vals.update({f"tx.{k}": str(v) for k, v in sorted(self.tx.items())})

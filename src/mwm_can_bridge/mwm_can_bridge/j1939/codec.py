@@ -79,6 +79,17 @@ class DecodeFailed(CodecError):
     reason = "decode_error"
 
 
+class BadId(CodecError):
+    """An identifier outside its 29-bit (11-bit) range, as a raw or remote frame can carry:
+    never masked into a valid identifier."""
+
+    reason = "bad_id"
+
+
+MAX_EXTENDED_ID = 0x1FFFFFFF
+MAX_STANDARD_ID = 0x7FF
+
+
 @dataclass(frozen=True)
 class SignalSpec:
     """One signal of the DBC with its J1939 range rule."""
@@ -192,6 +203,13 @@ class DecodedMessage:
     values: dict[str, float | None]
     status: dict[str, Status]
     raw: dict[str, int]
+    spec: MessageSpec | None = field(default=None, repr=False, compare=False)
+
+    def maximum(self, signal: str) -> float:
+        """The DBC maximum of ``signal`` (what an out-of-range value saturates to)."""
+        if self.spec is None:
+            raise ValueError(f"{self.name}: no message spec to saturate {signal}")
+        return self.spec.signals[signal].maximum
 
     def valid(self, signal: str) -> bool:
         return self.status[signal] is Status.VALID
@@ -314,12 +332,20 @@ class J1939Codec:
 
     def decode(self, frame_id: int, data: bytes, is_extended: bool = True) -> DecodedMessage:
         """Decode a received frame; raises a :class:`CodecError` subclass if it cannot."""
+        if not 0 <= frame_id <= (MAX_EXTENDED_ID if is_extended else MAX_STANDARD_ID):
+            raise BadId(
+                f"identifier 0x{frame_id:X} out of the {29 if is_extended else 11}-bit range"
+            )
         if not is_extended:
             raise NotJ1939("11-bit identifier")
+        # fast path for traffic not in the DBC (a flood of other PGNs costs little): the PGN
+        # by bit operations (J1939-21: PDU1 drops the destination byte)
+        pf = (frame_id >> 16) & 0xFF
+        pgn = (frame_id >> 8) & (0x3FF00 if pf < 240 else 0x3FFFF)
+        if pgn not in self._by_pgn:
+            raise UnknownPgn(f"PGN 0x{pgn:04X}")
         ident: J1939Id = unpack_id(frame_id)
-        spec = self._by_pgn.get(ident.pgn)
-        if spec is None:
-            raise UnknownPgn(f"PGN 0x{ident.pgn:04X}")
+        spec = self._by_pgn[ident.pgn]
         if len(data) < spec.length:
             raise BadDlc(f"{spec.name}: DLC {len(data)} < {spec.length}")
         try:
@@ -355,4 +381,5 @@ class J1939Codec:
             values,
             status,
             raw_int,
+            spec,
         )

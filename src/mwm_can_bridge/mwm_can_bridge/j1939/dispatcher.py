@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from .codec import CodecError, DecodedMessage, J1939Codec
+from .codec import MAX_EXTENDED_ID, MAX_STANDARD_ID, CodecError, DecodedMessage, J1939Codec
 from .ids import GLOBAL_ADDRESS
 
 Handler = Callable[[DecodedMessage, float], None]
@@ -24,6 +24,7 @@ class FrameLike(Protocol):
 
 
 ERROR_COUNTERS = (
+    "bad_id",  # identifier outside the 29-bit (11-bit) range: ignored, never masked
     "not_j1939",  # 11-bit identifier
     "error_frame",
     "remote_frame",
@@ -34,6 +35,12 @@ ERROR_COUNTERS = (
     "not_for_us",  # destination-specific message to an address we do not hold
     "handler_error",
 )
+
+
+def valid_id(frame: FrameLike) -> bool:
+    """The identifier lies within 0..0x1FFFFFFF (29 bit) or 0..0x7FF (11 bit)."""
+    top = MAX_EXTENDED_ID if frame.is_extended_id else MAX_STANDARD_ID
+    return 0 <= frame.arbitration_id <= top
 
 
 @dataclass
@@ -73,6 +80,8 @@ class RxDispatcher:
         self.total += 1
         if frame.is_error_frame:
             return self._err("error_frame", "error frame")
+        if not valid_id(frame):
+            return self._err("bad_id", f"identifier 0x{frame.arbitration_id:X} out of range")
         if frame.is_remote_frame:
             return self._err("remote_frame", "remote frame")
         try:

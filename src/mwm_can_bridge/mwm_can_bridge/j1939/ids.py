@@ -44,7 +44,9 @@ def is_pdu1(pgn: int) -> bool:
 
 def pgn_of(frame_id: int) -> int:
     """PGN of a 29-bit frame ID (destination address removed for PDU1)."""
-    return int(j1939.pgn_from_frame_id(frame_id & 0x1FFFFFFF))
+    if not 0 <= frame_id <= 0x1FFFFFFF:
+        raise ValueError(f"frame ID 0x{frame_id:X} is not a 29-bit identifier")
+    return int(j1939.pgn_from_frame_id(frame_id))
 
 
 def pack_id(pgn: int, source: int, destination: int | None = None, priority: int = 6) -> int:
@@ -64,8 +66,11 @@ def pack_id(pgn: int, source: int, destination: int | None = None, priority: int
 
 
 def unpack_id(frame_id: int) -> J1939Id:
-    """Split a 29-bit frame ID into priority, PGN, source and destination."""
-    f = j1939.frame_id_unpack(frame_id & 0x1FFFFFFF)
+    """Split a 29-bit frame ID into priority, PGN, source and destination (ValueError for an
+    identifier outside 0..0x1FFFFFFF: it is not masked into a valid one)."""
+    if not 0 <= frame_id <= 0x1FFFFFFF:
+        raise ValueError(f"frame ID 0x{frame_id:X} is not a 29-bit identifier")
+    f = j1939.frame_id_unpack(frame_id)
     pgn = int(j1939.pgn_pack(f.reserved, f.data_page, f.pdu_format, 0))
     if j1939.is_pdu_format_1(f.pdu_format):
         return J1939Id(int(f.priority), pgn, int(f.source_address), int(f.pdu_specific))

@@ -29,6 +29,7 @@ EdcCurrentA/B, D8 (HCMD1)   pump_current_a/b, motor_current        A = mA / 1000
 BrakeTorqueFront/RearRq     brake_torque_front/rear                N m (no conversion)
 TransRqedGear (TC1)         gear_request                           1, 2; 0 = keep
 DiffLockRq (HCMD2)          diff_lock                              00 off, 01 on
+ParkBrakeReleaseRq (HCMD2)  park_brake_release                     00 apply, 01 release
 ==========================  =====================================  ===========================
 """
 
@@ -127,6 +128,7 @@ class Command:
     brake_torque_front: float = 0.0
     brake_torque_rear: float = 0.0
     diff_lock: bool = False
+    park_brake_release: bool = False  # False = spring-applied park brake engaged (safe)
 
     @classmethod
     def from_msg(cls, msg: Any) -> Command:
@@ -287,6 +289,8 @@ def operator_from_signals(d: DecodedMessage) -> OperatorState:
 
 TSC1_NO_OVERRIDE = 0
 TSC1_SPEED_CONTROL = 1
+PARK_BRAKE_APPLY = 0
+PARK_BRAKE_RELEASE = 1
 
 
 def command_signals(cmd: Command) -> dict[str, dict[str, Value]]:
@@ -306,49 +310,63 @@ def command_signals(cmd: Command) -> dict[str, dict[str, Value]]:
             "BrakeTorqueFrontRq": cmd.brake_torque_front,
             "BrakeTorqueRearRq": cmd.brake_torque_rear,
             "DiffLockRq": state2(cmd.diff_lock),
+            "ParkBrakeReleaseRq": PARK_BRAKE_RELEASE
+            if cmd.park_brake_release
+            else PARK_BRAKE_APPLY,
         },
     }
 
 
 @dataclass(frozen=True)
 class CurrentsResult:
-    """Decoded HCMD1: currents in A, or ``reject`` reason (frame ignored)."""
+    """Decoded HCMD1: currents in A; ``clamped``: signals saturated to their DBC maximum."""
 
     pump_current_a: float = 0.0
     pump_current_b: float = 0.0
     motor_current: float = 0.0
-    reject: str | None = None
+    clamped: tuple[str, ...] = ()
     substituted: int = 0  # channels that were NA/error and set to 0 A
 
 
 def currents_from_signals(d: DecodedMessage) -> CurrentsResult:
-    """HCMD1 -> currents. Out of range (EDC > 920 mA, D8 > 750 mA) rejects the frame;
-    not available / error / indicator of a channel commands 0 A on that channel."""
+    """HCMD1 -> currents. A current above its DBC maximum (EDC 920 mA, D8 750 mA) saturates
+    to that maximum, as the solenoid driver would (the channel is named in ``clamped``);
+    not available / error / indicator of a channel commands 0 A on that channel (the
+    de-energised solenoid: pump stroke 0 on that side, maximum motor displacement)."""
     out: list[float] = []
+    clamped: list[str] = []
     subst = 0
     for sig in ("EdcCurrentA", "EdcCurrentB", "D8Current"):
-        st = d.status[sig]
-        if st is Status.OUT_OF_RANGE:
-            return CurrentsResult(reject="out_of_range")
-        v = d.value(sig)
+        v: float | None
+        if d.status[sig] is Status.OUT_OF_RANGE:
+            v = d.maximum(sig)
+            clamped.append(sig)
+        else:
+            v = d.value(sig)
         if v is None:
             subst += 1
             v = 0.0
         out.append(v * MA_TO_A)
-    return CurrentsResult(out[0], out[1], out[2], None, subst)
+    return CurrentsResult(out[0], out[1], out[2], tuple(clamped), subst)
 
 
-def speed_request_from_tsc1(d: DecodedMessage) -> tuple[float | None, str | None]:
-    """TSC1 -> (engine speed request in rad/s or None for "no override", problem or None)."""
+def speed_request_from_tsc1(
+    d: DecodedMessage, lo: float, hi: float
+) -> tuple[float | None, str | None, bool]:
+    """TSC1 -> (engine speed request in rad/s or None for "no override", problem or None,
+    clamped). A speed request outside the governor range [lo, hi] rad/s saturates to it."""
     mode = d.value("EngOverrideCtrlMode")
     if mode == TSC1_NO_OVERRIDE:
-        return None, None
+        return None, None, False
     if mode != TSC1_SPEED_CONTROL:
-        return None, "unsupported_mode"
+        return None, "unsupported_mode", False
     speed = d.value("EngRqedSpeed_SpeedLimit")
     if speed is None:
-        return None, "speed_not_available"
-    return speed * RPM_TO_RAD_S, None
+        return None, "speed_not_available", False
+    w = speed * RPM_TO_RAD_S
+    if w < lo or w > hi:
+        return min(max(w, lo), hi), None, True
+    return w, None, False
 
 
 def gear_from_tc1(d: DecodedMessage) -> tuple[int, str | None]:
@@ -362,14 +380,32 @@ def gear_from_tc1(d: DecodedMessage) -> tuple[int, str | None]:
     return 0, "unsupported_gear"
 
 
-def brakes_from_hcmd2(d: DecodedMessage, diff_lock_before: bool) -> tuple[float, float, bool]:
-    """HCMD2 -> (front N m, rear N m, diff lock). NA/error brake torque = 0 N m;
-    diff lock 11 keeps the last request, 10 (error) disengages."""
-    front = d.value("BrakeTorqueFrontRq") or 0.0
-    rear = d.value("BrakeTorqueRearRq") or 0.0
+@dataclass(frozen=True)
+class BrakesResult:
+    """Decoded HCMD2, or ``reject`` reason (frame ignored: the previous request holds)."""
+
+    front: float = 0.0
+    rear: float = 0.0
+    diff_lock: bool = False
+    park_brake_release: bool = False
+    reject: str | None = None
+
+
+def brakes_from_hcmd2(d: DecodedMessage, diff_lock_before: bool) -> BrakesResult:
+    """HCMD2 -> brake torques (N m, passed through: the plant saturates them to the brake's
+    maximum), diff lock and park brake release. A brake torque not available, error or
+    indicator rejects the frame (a brake request that cannot be read must never become
+    0 N m); diff lock 11 keeps the last request, 10 (error) disengages; park brake 01 and 11
+    (not available: an ECU that does not know the signal) release it, 00 and 10 apply it."""
+    front = d.value("BrakeTorqueFrontRq")
+    rear = d.value("BrakeTorqueRearRq")
+    if front is None or rear is None:
+        return BrakesResult(reject="brake_na_or_error")
     st = d.status["DiffLockRq"]
     if st is Status.NOT_AVAILABLE:
         lock = diff_lock_before
     else:
         lock = d.value("DiffLockRq") == 1
-    return front, rear, lock
+    pb = d.status["ParkBrakeReleaseRq"]
+    release = pb is Status.NOT_AVAILABLE or d.value("ParkBrakeReleaseRq") == PARK_BRAKE_RELEASE
+    return BrakesResult(front, rear, lock, release)
