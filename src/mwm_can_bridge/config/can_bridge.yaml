@@ -26,6 +26,7 @@
     tx_retries: 2
     reconnect_backoff_max: 5.0  # s
     poll_period_ms: 0.5
+    rx_queue_size: 256          # frames; when full the oldest is dropped (counted)
     diagnostics_period: 1.0     # s
     tx_period_ms:
       EEC1: 10.0
