@@ -253,3 +253,26 @@ def test_cross_check_with_reference_dbc(codec: J1939Codec, tmp_path: object) -> 
             )
             checked += 1
     assert checked >= 20
+
+
+def test_unpack_id_equals_cantools_and_rejects_bad_ids() -> None:
+    import random
+
+    from cantools import j1939
+
+    from mwm_can_bridge.j1939.codec import BadId
+
+    rng = random.Random(7)
+    for _ in range(2000):
+        fid = rng.getrandbits(29)
+        f = j1939.frame_id_unpack(fid)
+        pgn = int(j1939.pgn_pack(f.reserved, f.data_page, f.pdu_format, 0))
+        if not j1939.is_pdu_format_1(f.pdu_format):
+            pgn |= f.pdu_specific
+        ident = unpack_id(fid)
+        assert (ident.priority, ident.pgn, ident.source) == (f.priority, pgn, f.source_address)
+        assert ident.destination == (f.pdu_specific if f.pdu_format < 240 else None)
+    with pytest.raises(ValueError):
+        unpack_id(0xC4EE0400)
+    with pytest.raises(BadId):
+        J1939Codec(find_default_dbc()).decode(0xC4EE0400, bytes(8))

@@ -31,7 +31,7 @@ from .address_claim import AddressClaimer, ClaimAction, ClaimState, Name
 from .busload import BusLoadMeter
 from .codec import DecodedMessage, J1939Codec, Value
 from .dispatcher import RxDispatcher, valid_id
-from .ids import GLOBAL_ADDRESS, PGN_ADDRESS_CLAIMED
+from .ids import GLOBAL_ADDRESS, PGN_ADDRESS_CLAIMED, PGN_REQUEST
 from .mapping import Command, OperatorState, PlantState
 from .scheduler import TxScheduler
 
@@ -46,6 +46,7 @@ NODE_MESSAGES: dict[str, tuple[str, ...]] = {
     ECU: ("TSC1", "HCMD1", "TC1", "HCMD2"),
 }
 COMMAND_MESSAGES = NODE_MESSAGES[ECU]
+_CLAIM_PF = {PGN_ADDRESS_CLAIMED >> 8, PGN_REQUEST >> 8}
 
 DEFAULT_NAMES: dict[str, Name] = {
     # industry group 0 (global), function 0 engine / 3 transmission / 5 shift console,
@@ -165,6 +166,7 @@ class J1939Bridge:
         self.load = BusLoadMeter(config.bitrate)
         self.dispatcher = RxDispatcher(codec)
         self._register_routes()
+        self._command_pgns = {codec.message(m).pgn for m in COMMAND_MESSAGES}
         # inputs
         self.plant: PlantState | None = None
         self.plant_time: float | None = None
@@ -213,6 +215,21 @@ class J1939Bridge:
         if dest is None or dest == GLOBAL_ADDRESS:
             return True
         return any(c.owns(dest) for c in self.claimers.values())
+
+    def is_urgent(self, frame: can.Message) -> bool:
+        """Cheap test (no decoding, no lock) used by the receive queue when it is behind: a
+        command message from the ECU (ECU mode), an Address Claimed or a Request."""
+        fid = frame.arbitration_id
+        if not frame.is_extended_id or not 0 <= fid <= 0x1FFFFFFF:
+            return False
+        pf = (fid >> 16) & 0xFF
+        if pf in _CLAIM_PF:
+            return True
+        if self.cfg.mode is not Mode.ECU:
+            return False
+        if self.cfg.ecu_address >= 0 and fid & 0xFF != self.cfg.ecu_address:
+            return False
+        return ((fid >> 8) & (0x3FF00 if pf < 240 else 0x3FFFF)) in self._command_pgns
 
     def start(self, now: float) -> None:
         """Claim all addresses and start the schedule (call again after a bus reconnect)."""

@@ -330,24 +330,30 @@ class J1939Codec:
             self.encode_data(name, values, clamped),
         )
 
-    def decode(self, frame_id: int, data: bytes, is_extended: bool = True) -> DecodedMessage:
-        """Decode a received frame; raises a :class:`CodecError` subclass if it cannot."""
+    def identify(
+        self, frame_id: int, data_length: int, is_extended: bool = True
+    ) -> tuple[MessageSpec, int, int | None]:
+        """(message, source, destination or None) of a received frame from its identifier and
+        length alone, by bit operations (cheap: a flood of traffic the bridge does not act on
+        is sorted out without decoding); raises a :class:`CodecError` subclass."""
         if not 0 <= frame_id <= (MAX_EXTENDED_ID if is_extended else MAX_STANDARD_ID):
             raise BadId(
                 f"identifier 0x{frame_id:X} out of the {29 if is_extended else 11}-bit range"
             )
         if not is_extended:
             raise NotJ1939("11-bit identifier")
-        # fast path for traffic not in the DBC (a flood of other PGNs costs little): the PGN
-        # by bit operations (J1939-21: PDU1 drops the destination byte)
-        pf = (frame_id >> 16) & 0xFF
-        pgn = (frame_id >> 8) & (0x3FF00 if pf < 240 else 0x3FFFF)
-        if pgn not in self._by_pgn:
-            raise UnknownPgn(f"PGN 0x{pgn:04X}")
+        ident = unpack_id(frame_id)
+        spec = self._by_pgn.get(ident.pgn)
+        if spec is None:
+            raise UnknownPgn(f"PGN 0x{ident.pgn:04X}")
+        if data_length < spec.length:
+            raise BadDlc(f"{spec.name}: DLC {data_length} < {spec.length}")
+        return spec, ident.source, ident.destination
+
+    def decode(self, frame_id: int, data: bytes, is_extended: bool = True) -> DecodedMessage:
+        """Decode a received frame; raises a :class:`CodecError` subclass if it cannot."""
+        spec, _, _ = self.identify(frame_id, len(data), is_extended)
         ident: J1939Id = unpack_id(frame_id)
-        spec = self._by_pgn[ident.pgn]
-        if len(data) < spec.length:
-            raise BadDlc(f"{spec.name}: DLC {len(data)} < {spec.length}")
         try:
             decoded = spec.message.decode(
                 bytes(data[: spec.length]), decode_choices=False, scaling=False

@@ -84,21 +84,26 @@ class RxDispatcher:
             return self._err("bad_id", f"identifier 0x{frame.arbitration_id:X} out of range")
         if frame.is_remote_frame:
             return self._err("remote_frame", "remote frame")
+        # identifier first (cheap), decoding only for frames a handler will act on
+        try:
+            spec, source, destination = self.codec.identify(
+                frame.arbitration_id, len(frame.data), frame.is_extended_id
+            )
+        except CodecError as exc:
+            return self._err(exc.reason, f"0x{frame.arbitration_id:X}: {exc}")
+        route = self._routes.get(spec.name)
+        if route is None:  # a DBC message the bridge does not act on (another engine's EEC1)
+            self.rx[spec.name] += 1
+            self.unhandled[spec.name] += 1
+            return spec.name
+        if route.destinations is not None and not route.destinations(destination):
+            return self._err("not_for_us", f"{spec.name} to 0x{destination or GLOBAL_ADDRESS:02X}")
+        if route.sources is not None and not route.sources(source):
+            return self._err("wrong_source", f"{spec.name} from 0x{source:02X}")
         try:
             msg = self.codec.decode(frame.arbitration_id, bytes(frame.data), frame.is_extended_id)
         except CodecError as exc:
             return self._err(exc.reason, f"0x{frame.arbitration_id:X}: {exc}")
-        route = self._routes.get(msg.name)
-        if route is None:
-            self.rx[msg.name] += 1
-            self.unhandled[msg.name] += 1
-            return msg.name
-        if route.destinations is not None and not route.destinations(msg.destination):
-            return self._err(
-                "not_for_us", f"{msg.name} to 0x{msg.destination or GLOBAL_ADDRESS:02X}"
-            )
-        if route.sources is not None and not route.sources(msg.source):
-            return self._err("wrong_source", f"{msg.name} from 0x{msg.source:02X}")
         self.rx[msg.name] += 1
         try:
             route.handler(msg, now)

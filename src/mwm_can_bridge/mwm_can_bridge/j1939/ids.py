@@ -67,12 +67,14 @@ def pack_id(pgn: int, source: int, destination: int | None = None, priority: int
 
 def unpack_id(frame_id: int) -> J1939Id:
     """Split a 29-bit frame ID into priority, PGN, source and destination (ValueError for an
-    identifier outside 0..0x1FFFFFFF: it is not masked into a valid one)."""
+    identifier outside 0..0x1FFFFFFF: it is not masked into a valid one). Bit operations (the
+    receive path runs it for every frame); equal to :func:`cantools.j1939.frame_id_unpack`."""
     if not 0 <= frame_id <= 0x1FFFFFFF:
         raise ValueError(f"frame ID 0x{frame_id:X} is not a 29-bit identifier")
-    f = j1939.frame_id_unpack(frame_id)
-    pgn = int(j1939.pgn_pack(f.reserved, f.data_page, f.pdu_format, 0))
-    if j1939.is_pdu_format_1(f.pdu_format):
-        return J1939Id(int(f.priority), pgn, int(f.source_address), int(f.pdu_specific))
-    pgn |= int(f.pdu_specific)
-    return J1939Id(int(f.priority), pgn, int(f.source_address), None)
+    priority = frame_id >> 26
+    pf = (frame_id >> 16) & 0xFF
+    ps = (frame_id >> 8) & 0xFF
+    pgn_base = (frame_id >> 8) & 0x3FF00  # EDP, DP, PF
+    if pf < 240:
+        return J1939Id(priority, pgn_base, frame_id & 0xFF, ps)
+    return J1939Id(priority, pgn_base | ps, frame_id & 0xFF, None)

@@ -5,12 +5,14 @@
   arrive and a flood cannot build a backlog outside the process;
 * receive thread: takes everything queued as one batch, keeps only the newest frame of each
   identifier when it is behind (:func:`coalesce`: the newest command wins) and hands the
-  frames to ``bridge.handle_frame`` in their order;
+  frames to ``bridge.handle_frame``, the ECU's commands and address claims / requests
+  (``bridge.is_urgent``) first, each group in its order;
 * timer thread: ``bridge.poll``, which runs the transmit schedule, the address claim timers and
   the command timeouts and tells when it next has something to do; the thread sleeps until then
   (at least ``poll_period``, default 0.5 ms, at most 10 ms).
 
-The queue holds at most ``queue_size`` frames; when it is full the oldest is dropped. Both kinds
+The queue holds at most ``queue_size`` frames; when it is full, the older frames of
+identifiers queued more than once are dropped, else the oldest. Both kinds
 of loss are counted (``rx_dropped_queue_full``, ``rx_superseded``; their sum
 ``rx_dropped_backlog``), as are the deepest queue and the oldest frame handled (its age from
 the frame's receive timestamp, which includes any wait outside the process).
@@ -75,16 +77,26 @@ class RxQueue:
     def put(self, msg: can.Message) -> None:
         with self._cond:
             if len(self._q) >= self.size:
-                self._q.popleft()
-                self.dropped_full += 1
+                # full: first drop the older frames of identifiers queued twice, then the oldest
+                kept = coalesce(list(self._q))
+                if len(kept) < len(self._q):
+                    self.superseded += len(self._q) - len(kept)
+                    self._q = collections.deque(kept)
+                else:
+                    self._q.popleft()
+                    self.dropped_full += 1
                 self.last_drop = time.monotonic()
             self._q.append(msg)
             if len(self._q) > self.depth_max:
                 self.depth_max = len(self._q)
             self._cond.notify()
 
-    def take(self, timeout: float) -> list[can.Message]:
-        """Every queued frame (waits up to ``timeout`` for the first), newest per ID kept."""
+    def take(
+        self, timeout: float, first: Callable[[can.Message], bool] | None = None
+    ) -> list[can.Message]:
+        """Every queued frame (waits up to ``timeout`` for the first), newest per ID kept;
+        frames for which ``first`` is true (the commands) ahead of the others, each group in
+        its order."""
         with self._cond:
             if not self._q:
                 self._cond.wait(timeout)
@@ -95,6 +107,10 @@ class RxQueue:
             with self._cond:
                 self.superseded += len(batch) - len(out)
                 self.last_drop = time.monotonic()
+        if first is not None and len(out) > 1:
+            urgent = [m for m in out if first(m)]
+            if urgent and len(urgent) < len(out):
+                out = urgent + [m for m in out if not first(m)]
         return out
 
     def note_age(self, msg: can.Message) -> None:
@@ -194,7 +210,7 @@ class BridgeRunner:
     def _rx_loop(self) -> None:
         while not self._stop.is_set():
             try:
-                for msg in self.rxq.take(0.05):
+                for msg in self.rxq.take(0.05, self.bridge.is_urgent):
                     self.rxq.note_age(msg)
                     self.bridge.handle_frame(msg, self.clock())
             except Exception:  # never let the receive thread die
