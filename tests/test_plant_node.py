@@ -36,7 +36,12 @@ def test_real_time_drive_watchdog_and_bad_commands(
     procs: ProcessGroup, workspace: Workspace, probe: RosProbe
 ) -> None:
     start_plant(procs, workspace, "/m1", "command_timeout_s:=0.1")
-    drive = dict(pump_current_a=0.7, engine_speed_request=2000 * math.pi / 30, gear_request=1)
+    drive = dict(
+        pump_current_a=0.7,
+        engine_speed_request=2000 * math.pi / 30,
+        gear_request=1,
+        park_brake_release=True,
+    )
     probe.wait_for(lambda: len(probe.states) > 5 and probe.pub_cmd.get_subscription_count() > 0)
     n0, w0 = len(probe.states), time.monotonic()
     s0 = probe.states[-1].sim_time
@@ -82,7 +87,9 @@ def test_two_machines_side_by_side_and_reset(
         while not (p1.states and p2.states and p1.pub_cmd.get_subscription_count()):
             both()
             assert time.monotonic() < end
-        drive = dict(pump_current_a=0.8, engine_speed_request=2200 * math.pi / 30)
+        drive = dict(
+            pump_current_a=0.8, engine_speed_request=2200 * math.pi / 30, park_brake_release=True
+        )
         for _ in range(300):
             p1.publish_command(**drive)
             both()
@@ -119,15 +126,17 @@ def test_lockstep_equals_offline_library(
     start_plant(procs, workspace, "/m1", "lockstep:=true", "lockstep_retry_s:=0.5")
 
     def schedule(k: int) -> dict:  # command for tick k (t = k * 10 ms)
+        release = dict(park_brake_release=True)
         if k < 200:
-            return dict(pump_current_a=0.8, engine_speed_request=2000 * math.pi / 30)
+            return dict(pump_current_a=0.8, engine_speed_request=2000 * math.pi / 30, **release)
         if k < 300:
-            return dict(pump_current_a=0.3, engine_speed_request=2000 * math.pi / 30)
+            return dict(pump_current_a=0.3, engine_speed_request=2000 * math.pi / 30, **release)
         return dict(
             pump_current_a=0.0,
             engine_speed_request=1000 * math.pi / 30,
             brake_torque_front=3000.0,
             brake_torque_rear=3000.0,
+            park_brake_release=k < 350,  # applied for the last 0.5 s: live == offline still
         )
 
     answered: dict[int, object] = {}

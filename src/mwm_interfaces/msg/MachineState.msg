@@ -52,6 +52,8 @@ float64 front_normal_force          # [N] F_ZF
 float64 rear_normal_force           # [N] F_ZR
 float64 front_brake_torque          # [N m] applied service brake torque T_BF
 float64 rear_brake_torque           # [N m] applied service brake torque T_BR
+bool park_brake_applied             # park brake commanded on (release pressure off) or still holding torque
+float64 park_brake_torque           # [N m] park brake torque per axle now (0 released .. wheels.park_brake_torque_nm)
 
 # --- Vehicle body (Table 4.8) ---
 float64 position                    # [m] signed position along the path x_0

@@ -235,6 +235,7 @@ class PlantNode(Node):
                 brake_torque_front=msg.brake_torque_front,
                 brake_torque_rear=msg.brake_torque_rear,
                 diff_lock=bool(msg.diff_lock),
+                park_brake_release=bool(msg.park_brake_release),
             )
         except ValueError as exc:
             self.rejected_commands += 1
@@ -350,10 +351,13 @@ class PlantNode(Node):
             motor_current=0.0,
             engine_speed_request=float(self.plant.p[3]),
             gear_request=0,
+            park_brake_release=False,
         )
         if not self.cmd_timed_out:
             self.timeouts += 1
-            self.get_logger().warning("actuator_command timeout: solenoid currents set to zero")
+            self.get_logger().warning(
+                "actuator_command timeout: solenoid currents zero, park brake applied"
+            )
         self.cmd_timed_out = True
 
     # ------------------------------------------------------------------ real time
@@ -479,7 +483,7 @@ class PlantNode(Node):
             msgs.append("engine stalled")
         if self.cmd_timed_out:
             level = max(level, warn)
-            msgs.append("command timeout: currents zero")
+            msgs.append("command timeout: currents zero, park brake applied")
         if st["relief_valve_open"]:
             level = max(level, warn)
             msgs.append("relief valve open")
@@ -500,6 +504,8 @@ class PlantNode(Node):
             "relief_valve_open": str(st["relief_valve_open"]),
             "pressure_override_active": str(st["pressure_override_active"]),
             "command_timeout": str(self.cmd_timed_out),
+            "park_brake_applied": str(st["park_brake_applied"]),
+            "park_brake_torque_nm": f"{st['park_brake_torque']:.0f}",
             "command_timeouts": str(self.timeouts),
             "commands_received": str(self.commands),
             "states_published": str(self.states_published),

@@ -83,6 +83,9 @@ plant_node:
       relaxation_length_m: 0.3  # longitudinal relaxation length of the tyre [est]; range 0.02..3
       deflection_damping_ratio: 0.7  # damping of the tyre deflection, fraction of critical [est]; range 0..3
       max_brake_torque_nm: 20000.0  # largest accepted service brake torque per axle [est]; range 100..200000
+      park_brake_torque_nm: 20000.0  # park brake (spring-applied, hydraulically released) holding torque per axle; holds the maximum mass on the maximum slope on one axle alone (README) [est]; range 0..200000
+      park_brake_engage_time_s: 0.5  # park brake: time from release pressure off to the full holding torque [est]; range 0.01..10
+      park_brake_release_time_s: 0.3  # park brake: time from release pressure on to zero torque [est]; range 0.01..10
     body:
       mass_kg: 7000.0  # vehicle mass m_CoG [A.1]; range 500..100000
       cog_to_front_axle_m: 1.5  # l_F [A.1]; range 0.1..10
@@ -94,3 +97,5 @@ plant_node:
       gravity_m_s2: 9.81  # g [thesis]; range 9.7..9.9
       payload_ahead_of_front_axle_m: 1.0  # payload CoG ahead of the front axle (forks) [est]; range -10..10
       payload_height_m: 1.0  # payload CoG height [est]; range 0..10
+      max_payload_kg: 2500.0  # largest accepted payload: rated load of the thesis' GTH-5519 class (5,500 lb) [cat]; range 0..100000
+      max_slope_rad: 0.4  # largest accepted |slope| (42 %, a telehandler's gradeability class) [est]; range 0..0.6

@@ -203,9 +203,17 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
     fr = tmp[2]
 
     # ---------------------------------------------------------------- 6. axles
+    # park brake: the springs apply it unless release pressure is on; the torque ramps
+    # to the holding torque within the engage time and back to 0 within the release time
+    tpk = x[L.X_PARK_T]
+    if u[L.U_PARK_REL] > 0.5:
+        tpk = max(tpk - p[L.P_PB_RATE_OFF] * dt, 0.0)
+    else:
+        tpk = min(tpk + p[L.P_PB_RATE_ON] * dt, p[L.P_PB_TMAX])
+    x[L.X_PARK_T] = tpk
     fres = u[L.U_FR]
-    tbf = u[L.U_TBF]
-    tbr = u[L.U_TBR]
+    tbf = u[L.U_TBF] + tpk  # service + park brake act on the same axle as Coulomb friction
+    tbr = u[L.U_TBR] + tpk
     rrf = fzf * fres * r
     rrr = fzr * fres * r
     bf = tbf + rrf
@@ -416,8 +424,11 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
     y[L.Y_FR] = fr
     y[L.Y_ZF] = fzf
     y[L.Y_ZR] = fzr
-    y[L.Y_BF] = min(abs(lam_f) / dt, tbf) if tbf > 0.0 else 0.0
-    y[L.Y_BR] = min(abs(lam_r) / dt, tbr) if tbr > 0.0 else 0.0
+    # service brake torque applied (its share of the service + park brake torque)
+    tsf = u[L.U_TBF]
+    tsr = u[L.U_TBR]
+    y[L.Y_BF] = min(abs(lam_f) / dt, tbf) * (tsf / tbf) if tsf > 0.0 else 0.0
+    y[L.Y_BR] = min(abs(lam_r) / dt, tbr) * (tsr / tbr) if tsr > 0.0 else 0.0
     y[L.Y_FAR] = f_ar
     y[L.Y_EHYD] = hydraulic_energy(x, p)
     y[L.Y_EKIN] = kinetic_energy(x, p)

@@ -50,7 +50,8 @@ X_E_POT = 36  # work against gravity int(m g sin(theta) v) dt
 X_E_KE0 = 37  # kinetic + hydraulic energy at reset (reference for the balance)
 X_STALL_COUNT = 38
 X_RELIEF_T = 39  # time the relief valves were open [s]
-NX = 40
+X_PARK_T = 40  # park brake torque per axle now [N m] (spring force minus release pressure)
+NX = 41
 
 # ---------------------------------------------------------------- inputs u
 U_IA = 0  # EDC solenoid A current [A]
@@ -68,7 +69,8 @@ U_C2 = 11  # Burckhardt c2
 U_C3 = 12  # Burckhardt c3
 U_FLOAD = 13  # loading (digging) force [N]
 U_PAYLOAD = 14  # payload mass [kg]
-NU = 15
+U_PARK_REL = 15  # 1.0 = park brake release pressure on (released); 0.0 = spring-applied
+NU = 16
 
 # ---------------------------------------------------------------- parameters p (SI)
 P_DT = 0
@@ -159,7 +161,11 @@ P_B_PX = 79  # payload position ahead of the front axle [m]
 P_B_PH = 80  # payload height [m]
 P_E_FRMAX = 81  # firing friction power at rated speed / P_max [1]
 P_E_FRMIN = 82  # firing friction power at minimum speed / P_max [1]
-NP = 83
+# park brake (spring-applied, hydraulically released; SAHR), acting at each axle
+P_PB_TMAX = 83  # holding torque per axle [N m]
+P_PB_RATE_ON = 84  # engage rate: holding torque / engage time [N m/s]
+P_PB_RATE_OFF = 85  # release rate: holding torque / release time [N m/s]
+NP = 86
 
 # ---------------------------------------------------------------- auxiliary outputs y
 Y_TID = 0  # engine net torque [N m]

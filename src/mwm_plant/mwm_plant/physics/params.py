@@ -449,6 +449,31 @@ SCHEMA: tuple[Spec, ...] = (
         1.0,
         "largest accepted service brake torque per axle [est]",
     ),
+    _s(
+        "wheels.park_brake_torque_nm",
+        20000.0,
+        0.0,
+        200000.0,
+        1.0,
+        "park brake (spring-applied, hydraulically released) holding torque per axle; holds"
+        " the maximum mass on the maximum slope on one axle alone (README) [est]",
+    ),
+    _s(
+        "wheels.park_brake_engage_time_s",
+        0.5,
+        0.01,
+        10.0,
+        1.0,
+        "park brake: time from release pressure off to the full holding torque [est]",
+    ),
+    _s(
+        "wheels.park_brake_release_time_s",
+        0.3,
+        0.01,
+        10.0,
+        1.0,
+        "park brake: time from release pressure on to zero torque [est]",
+    ),
     # --- vehicle body (thesis 4.8)
     _s("body.mass_kg", 7000.0, 500.0, 100000.0, 1.0, "vehicle mass m_CoG [A.1]"),
     _s("body.cog_to_front_axle_m", 1.5, 0.1, 10.0, 1.0, "l_F [A.1]"),
@@ -467,6 +492,22 @@ SCHEMA: tuple[Spec, ...] = (
         "payload CoG ahead of the front axle (forks) [est]",
     ),
     _s("body.payload_height_m", 1.0, 0.0, 10.0, 1.0, "payload CoG height [est]"),
+    _s(
+        "body.max_payload_kg",
+        2500.0,
+        0.0,
+        100000.0,
+        1.0,
+        "largest accepted payload: rated load of the thesis' GTH-5519 class (5,500 lb) [cat]",
+    ),
+    _s(
+        "body.max_slope_rad",
+        0.4,
+        0.0,
+        0.6,
+        1.0,
+        "largest accepted |slope| (42 %, a telehandler's gradeability class) [est]",
+    ),
 )
 
 SPECS: dict[str, Spec] = {s.key: s for s in SCHEMA}
@@ -737,6 +778,9 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
     p[L.P_W_SIGMA] = si["wheels.relaxation_length_m"]
     p[L.P_W_DAMP] = si["wheels.deflection_damping_ratio"]
     p[L.P_W_TBMAX] = si["wheels.max_brake_torque_nm"]
+    p[L.P_PB_TMAX] = si["wheels.park_brake_torque_nm"]
+    p[L.P_PB_RATE_ON] = p[L.P_PB_TMAX] / si["wheels.park_brake_engage_time_s"]
+    p[L.P_PB_RATE_OFF] = p[L.P_PB_TMAX] / si["wheels.park_brake_release_time_s"]
     p[L.P_B_M] = si["body.mass_kg"]
     p[L.P_B_LF] = si["body.cog_to_front_axle_m"]
     p[L.P_B_LR] = si["body.cog_to_rear_axle_m"]

@@ -90,10 +90,12 @@ class Plant:
 
     # ------------------------------------------------------------------ set-up
     def reset(self) -> None:
-        """Machine at rest at the origin, engine idling, first gear, commands zero."""
+        """Machine at rest at the origin, engine idling, first gear, commands zero, park brake
+        released (the library default; plant_node applies it until a commander releases it)."""
         init_state(self.x, self.p)
         self.u[:] = 0.0
         self.u[L.U_WREQ] = self.p[L.P_E_WIDL]
+        self.u[L.U_PARK_REL] = 1.0
         self._remainder = 0.0
         self.set_environment(surface=self.surface, payload_mass=0.0)
         self.y[:] = 0.0
@@ -109,10 +111,12 @@ class Plant:
         brake_torque_front: float | None = None,
         brake_torque_rear: float | None = None,
         diff_lock: bool | None = None,
+        park_brake_release: bool | None = None,
     ) -> None:
         """Set actuator inputs (SI: A, rad/s, N m). Omitted fields keep their value.
 
-        All fields are checked before any is applied.
+        ``park_brake_release``: True = release pressure on (brake released), False = the
+        springs apply the park brake. All fields are checked before any is applied.
         """
         p = self.p
         new = self.u.copy()
@@ -137,6 +141,8 @@ class Plant:
             new[L.U_TBR] = _in_range("brake_torque_rear", brake_torque_rear, 0.0, p[L.P_W_TBMAX])
         if diff_lock is not None:
             new[L.U_DIFF_REQ] = 1.0 if bool(diff_lock) else 0.0
+        if park_brake_release is not None:
+            new[L.U_PARK_REL] = 1.0 if bool(park_brake_release) else 0.0
         self.u[:] = new
 
     def set_environment(
@@ -193,6 +199,11 @@ class Plant:
     @property
     def time(self) -> float:
         return float(self.x[L.X_TIME])
+
+    @property
+    def park_brake_applied(self) -> bool:
+        """True while the park brake is commanded on or still holds torque."""
+        return bool(self.u[L.U_PARK_REL] < 0.5 or self.x[L.X_PARK_T] > 0.0)
 
     @property
     def stalled(self) -> bool:
@@ -259,6 +270,8 @@ class Plant:
             "rear_normal_force": float(y[L.Y_ZR]),
             "front_brake_torque": float(y[L.Y_BF]),
             "rear_brake_torque": float(y[L.Y_BR]),
+            "park_brake_applied": self.park_brake_applied,
+            "park_brake_torque": float(x[L.X_PARK_T]),
             "position": float(x[L.X_POS]),
             "distance": float(x[L.X_DIST]),
             "velocity": float(x[L.X_V]),
