@@ -253,6 +253,14 @@ def test_plant_mapping_si_to_j1939(codec: J1939Codec) -> None:
     ccvs = h.last("CCVS1")
     assert ccvs["WheelBasedVehicleSpeed"] == pytest.approx(20.0, abs=1 / 256)
     assert ccvs["BrakeSwitch"] == 1
+    assert ccvs["ParkingBrakeSwitch"] == 0
+    # SPN 70 at byte 1 bits 3-4: 01 while the plant reports the park brake applied
+    h.bridge.update_plant(PlantState(park_brake_applied=True), h.t)
+    h.run(0.11)
+    assert h.last("CCVS1")["ParkingBrakeSwitch"] == 1
+    assert (h.frames("CCVS1")[-1].data[0] >> 2) & 0b11 == 0b01
+    h.bridge.update_plant(st, h.t)
+    h.run(0.11)
     etc1 = h.last("ETC1")
     assert etc1["TransDrivelineEngaged"] == 0 and etc1["TransShiftInProcess"] == 1
     assert etc1["TransInputShaftSpeed"] == pytest.approx(3000.0)

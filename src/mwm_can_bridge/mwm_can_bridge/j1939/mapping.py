@@ -15,6 +15,7 @@ EngFuelRate (LFE1)          MachineState.fuel_rate                 L/h = m^3/s *
 EngInstantaneousFuelEcon.   velocity, fuel_rate                    km/L = km/h / (L/h)
 WheelBasedVehicleSpeed      MachineState.velocity                  km/h = |m/s| * 3.6
 BrakeSwitch (CCVS1)         front/rear_brake_torque                on if sum > 1 N m
+ParkingBrakeSwitch (CCVS1)  MachineState.park_brake_applied        00 off, 01 on (SPN 70)
 TransOutputShaftSpeed       gearbox_output_speed                   rpm = |rad/s| * 60/(2 pi)
 TransInputShaftSpeed        motor_speed                            rpm = |rad/s| * 60/(2 pi)
 TransSelected/CurrentGear   gear_target / gear                     gear number (0 = neutral)
@@ -62,7 +63,10 @@ T = TypeVar("T")
 
 def _from_object(cls: type[T], obj: Any) -> T:
     """Build dataclass ``cls`` from any object with attributes of the same names."""
-    kwargs = {f.name: getattr(obj, f.name) for f in fields(cls)}  # type: ignore[arg-type]
+    kwargs = {
+        f.name: getattr(obj, f.name, f.default)
+        for f in fields(cls)  # type: ignore[arg-type]
+    }
     return cls(**kwargs)
 
 
@@ -89,6 +93,7 @@ class PlantState:
     gearbox_output_speed: float = 0.0
     front_brake_torque: float = 0.0
     rear_brake_torque: float = 0.0
+    park_brake_applied: bool = False
     velocity: float = 0.0
 
     @classmethod
@@ -208,6 +213,7 @@ def plant_signals(
         "BrakeSwitch": state2(
             p.front_brake_torque + p.rear_brake_torque > BRAKE_SWITCH_THRESHOLD_NM
         ),
+        "ParkingBrakeSwitch": state2(p.park_brake_applied),
     }
     shifting = p.gear == 0 or p.gear != p.gear_target
     out["ETC1"] = {
