@@ -40,18 +40,20 @@ import time
 from collections import deque
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from mwm_common.counters import SequenceGaps
+from mwm_common.errors import UserError, check_number
+from mwm_common.node_main import counting, run_node
 from mwm_interfaces.msg import ActuatorCommand, EnergyBalance, MachineState, WorkEnvironment
 from mwm_plant.physics import ParameterError, Plant, load_params, pack
+from mwm_plant.physics.limits import RANGED_FIELDS, clamp_command, overspeed
 from mwm_plant.physics.params import SCHEMA, SPECS, validate
 from mwm_plant.physics.surfaces import DEFAULT_TERRAIN, TERRAINS
 
@@ -73,6 +75,18 @@ NODE_PARAMS: dict[str, tuple[Any, str]] = {
     ),
     "lockstep_duration_s": (0.0, "lockstep: stop (exit 0) after this machine time; 0 = never"),
     "max_catch_up_s": (0.5, "real time: longest wall gap advanced in one tick (rest dropped)"),
+}
+
+# allowed range of each numeric node setting (checked at start-up: one line, exit 2)
+NODE_RANGES: dict[str, tuple[float, float]] = {
+    "rate_hz": (1.0, 1000.0),
+    "publish_rate_hz": (0.1, 1000.0),
+    "command_timeout_s": (0.005, 60.0),
+    "lockstep_timeout_s": (0.01, 3600.0),
+    "lockstep_retry_s": (0.001, 60.0),
+    "lockstep_min_subscribers": (0, 100),
+    "lockstep_duration_s": (0.0, 1.0e7),
+    "max_catch_up_s": (0.001, 10.0),
 }
 
 # run-time settable environment (ros2 param set); work_environment messages override them
@@ -109,38 +123,39 @@ class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
         for name, (default, doc) in {**NODE_PARAMS, **ENV_PARAMS}.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=doc))
+            # numbers: any type accepted at declaration (-p rate_hz:=100 for a double), then
+            # checked here, so that a wrong value is one line naming the key and its range
+            dynamic = isinstance(default, (int, float)) and not isinstance(default, bool)
+            self.declare_parameter(
+                name, default, ParameterDescriptor(description=doc, dynamic_typing=dynamic)
+            )
         g = self.get_parameter
-        try:
-            base = load_params(g("params_file").value) if g("params_file").value else load_params()
-        except ParameterError as exc:
-            self.get_logger().fatal(str(exc))
-            raise
+        node_values = self._check_node_params()
+        params_file = g("params_file").value
+        if not isinstance(params_file, str):
+            raise UserError(f"params_file: must be a path (string), got {params_file!r}")
+        base = load_params(params_file) if params_file else load_params()
         for spec in SCHEMA:
             self.declare_parameter(
                 spec.key,
                 float(base[spec.key]),
                 ParameterDescriptor(
                     description=spec.doc,
+                    dynamic_typing=True,
                     floating_point_range=[FloatingPointRange(from_value=spec.lo, to_value=spec.hi)],
                 ),
             )
-        values = {s.key: float(g(s.key).value) for s in SCHEMA}
-        try:
-            values = validate(values, source="ROS parameters")
-        except ParameterError as exc:
-            self.get_logger().fatal(str(exc))
-            raise
-        self.rate_hz = float(g("rate_hz").value)
-        self.publish_every = max(1, round(self.rate_hz / float(g("publish_rate_hz").value)))
-        self.command_timeout = float(g("command_timeout_s").value)
+        values = validate({s.key: g(s.key).value for s in SCHEMA}, source="ROS parameters")
+        self.rate_hz = node_values["rate_hz"]
+        self.publish_every = max(1, round(self.rate_hz / node_values["publish_rate_hz"]))
+        self.command_timeout = node_values["command_timeout_s"]
         self.lockstep = bool(g("lockstep").value)
-        self.lockstep_timeout = float(g("lockstep_timeout_s").value)
-        self.lockstep_retry = float(g("lockstep_retry_s").value)
-        self.lockstep_min_subs = int(g("lockstep_min_subscribers").value)
+        self.lockstep_timeout = node_values["lockstep_timeout_s"]
+        self.lockstep_retry = node_values["lockstep_retry_s"]
+        self.lockstep_min_subs = int(node_values["lockstep_min_subscribers"])
         self.lockstep_wait_env = bool(g("lockstep_wait_environment").value)
-        self.lockstep_duration = float(g("lockstep_duration_s").value)
-        self.max_catch_up = float(g("max_catch_up_s").value)
+        self.lockstep_duration = node_values["lockstep_duration_s"]
+        self.max_catch_up = node_values["max_catch_up_s"]
         self.tick = 1.0 / self.rate_hz
 
         self.plant = Plant(values)
@@ -166,18 +181,31 @@ class PlantNode(Node):
                 durability=QoSDurabilityPolicy.VOLATILE,
             )
             self.pub_clock = self.create_publisher(Clock, "/clock", clock_qos)
+        # messages lost before the callbacks (DDS queues under a flood), per topic
+        self.gaps_cmd = SequenceGaps()
+        self.gaps_env = SequenceGaps()
         self.sub_cmd = self.create_subscription(
-            ActuatorCommand, "actuator_command", self._on_command, reliable
+            ActuatorCommand,
+            "actuator_command",
+            counting(self.gaps_cmd, self._on_command, lambda: self.sub_cmd.get_publisher_count()),
+            reliable,
         )
+        env_publishers = lambda: self.sub_env.get_publisher_count()  # noqa: E731
         self.sub_env = self.create_subscription(
-            WorkEnvironment, "work_environment", self._on_environment, reliable
+            WorkEnvironment,
+            "work_environment",
+            counting(self.gaps_env, self._on_environment, env_publishers),
+            reliable,
         )
+        self.lost_reported = (0, 0)
         self.srv_reset = self.create_service(Trigger, "reset", self._on_reset)
 
         # counters and watchdog
         self.states_published = 0
         self.rejected_commands = 0
         self.rejected_environment = 0
+        self.clamped = dict.fromkeys((*RANGED_FIELDS, "gear_request"), 0)
+        self.clamped_reported = 0
         self.commands = 0
         self.overruns = 0
         self.ticks = 0
@@ -213,6 +241,23 @@ class PlantNode(Node):
             f"{self.rate_hz:g} Hz tick)"
         )
 
+    def _check_node_params(self) -> dict[str, float]:
+        """The numeric node settings, each checked against NODE_RANGES (UserError names it)."""
+        out: dict[str, float] = {}
+        for name, (lo, hi) in NODE_RANGES.items():
+            out[name] = check_number(name, self.get_parameter(name).value, lo, hi)
+        if out["lockstep_min_subscribers"] != int(out["lockstep_min_subscribers"]):
+            raise UserError("lockstep_min_subscribers: must be a whole number")
+        if out["publish_rate_hz"] > out["rate_hz"]:
+            raise UserError(
+                f"publish_rate_hz: {out['publish_rate_hz']:g} must not exceed rate_hz"
+                f" ({out['rate_hz']:g})"
+            )
+        for name in ("lockstep", "lockstep_wait_environment"):
+            if not isinstance(self.get_parameter(name).value, bool):
+                raise UserError(f"{name}: must be true or false")
+        return out
+
     # ------------------------------------------------------------------ inputs
     def _on_command(self, msg: ActuatorCommand) -> None:
         if self.lockstep:
@@ -225,18 +270,24 @@ class PlantNode(Node):
             self.last_cmd_wall = time.monotonic()
 
     def _apply_command(self, msg: ActuatorCommand) -> bool:
+        """Apply a command, each field saturated to its physical range (counted per field);
+        a NaN / infinite field rejects it (counted) and the last command stays in force."""
         try:
-            self.plant.set_command(
-                pump_current_a=msg.pump_current_a,
-                pump_current_b=msg.pump_current_b,
-                motor_current=msg.motor_current,
-                engine_speed_request=msg.engine_speed_request,
-                gear_request=int(msg.gear_request),
-                brake_torque_front=msg.brake_torque_front,
-                brake_torque_rear=msg.brake_torque_rear,
-                diff_lock=bool(msg.diff_lock),
-                park_brake_release=bool(msg.park_brake_release),
+            cmd, clamped = clamp_command(
+                dict(
+                    pump_current_a=msg.pump_current_a,
+                    pump_current_b=msg.pump_current_b,
+                    motor_current=msg.motor_current,
+                    engine_speed_request=msg.engine_speed_request,
+                    gear_request=int(msg.gear_request),
+                    brake_torque_front=msg.brake_torque_front,
+                    brake_torque_rear=msg.brake_torque_rear,
+                    diff_lock=bool(msg.diff_lock),
+                    park_brake_release=bool(msg.park_brake_release),
+                ),
+                self.plant.p,
             )
+            self.plant.set_command(**cmd)
         except ValueError as exc:
             self.rejected_commands += 1
             self.get_logger().warning(
@@ -245,6 +296,13 @@ class PlantNode(Node):
             )
             return False
         self.commands += 1
+        for name in clamped:
+            self.clamped[name] += 1
+        if clamped:
+            self.get_logger().warning(
+                f"actuator_command saturated to the physical range: {', '.join(clamped)}",
+                throttle_duration_sec=1.0,
+            )
         if self.cmd_timed_out:
             self.get_logger().info("actuator_command received: watchdog released")
         self.cmd_timed_out = False
@@ -317,7 +375,7 @@ class PlantNode(Node):
         packed = None
         values = dict(self.plant.params)
         if changes:
-            values.update({k: float(v) for k, v in changes.items()})
+            values.update(changes)  # validate() checks the types (an integer is a number)
             try:
                 values = validate(values, source="parameter change")
                 packed = pack(values)
@@ -487,6 +545,23 @@ class PlantNode(Node):
         if st["relief_valve_open"]:
             level = max(level, warn)
             msgs.append("relief valve open")
+        n_clamped = sum(self.clamped.values())
+        if n_clamped > self.clamped_reported:
+            level = max(level, warn)
+            msgs.append(f"{n_clamped - self.clamped_reported} command field(s) saturated")
+        self.clamped_reported = n_clamped
+        lost = (self.gaps_cmd.lost, self.gaps_env.lost)
+        if lost != self.lost_reported:
+            level = max(level, warn)
+            msgs.append(
+                f"messages lost before the callbacks: {lost[0] - self.lost_reported[0]}"
+                f" actuator_command, {lost[1] - self.lost_reported[1]} work_environment"
+            )
+        self.lost_reported = lost
+        over = overspeed(st, self.plant.params)
+        if over:
+            level = error
+            msgs.append("overspeed: " + ", ".join(over))
         step_us = self.kernel_time / max(self.kernel_ticks, 1) * 1e6
         self.kernel_time, self.kernel_ticks = 0.0, 0
         per = sorted(self.periods)
@@ -511,6 +586,12 @@ class PlantNode(Node):
             "states_published": str(self.states_published),
             "rejected_commands": str(self.rejected_commands),
             "rejected_environment": str(self.rejected_environment),
+            **{f"clamped.{k}": str(v) for k, v in self.clamped.items()},
+            "actuator_command.received": str(self.gaps_cmd.received),
+            "actuator_command.lost": str(self.gaps_cmd.lost),
+            "work_environment.received": str(self.gaps_env.received),
+            "work_environment.lost": str(self.gaps_env.lost),
+            "overspeed": "; ".join(over) or "none",
             "lockstep_timeouts": str(self.lockstep_timeouts),
             "energy_balance_error_j": f"{st['energy']['balance_error']:.1f}",
         }
@@ -527,25 +608,7 @@ class PlantNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node: PlantNode | None = None
-    code = 0
-    try:
-        node = PlantNode()
-        rclpy.spin(node)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterError, ValueError) as exc:
-        print(f"plant_node: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return code
+    return run_node(NODE_NAME, PlantNode, args)
 
 
 if __name__ == "__main__":

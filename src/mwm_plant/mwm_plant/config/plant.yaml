@@ -13,6 +13,7 @@ plant_node:
       min_speed_rpm: 650.0  # minimum speed; below it the engine stalls [A.1]; range 200..1200
       peak_torque_speed_rpm: 1600.0  # speed of the torque peak [est]; range 800..3000
       torque_rise: 0.155  # T_peak/T_rated - 1; <= 0.166 keeps the power peak at rated speed [est]; range 0..0.6
+      overspeed_rpm: 2800.0  # engine speed above which diagnostics report overspeed (rated + about 15 %) [est]; range 1000..8000
       inertia_kgm2: 1.0  # engine + pump rotating inertia J_CE [A.1]; range 0.05..20
       rack_time_constant_s: 0.1  # fuel rack delay t_fr, eq. 4.7 [A.1]; range 0.001..2
       brake_power_max_pct: 60.0  # shuffle (braking) power at max speed, % of P_max [A.1]; range 0..100
@@ -34,6 +35,8 @@ plant_node:
       pump_displacement_cc: 78.0  # H1 pump maximum displacement [cat]; range 5..500
       motor_displacement_cc: 110.0  # S51 motor maximum displacement [cat]; range 5..500
       motor_min_ratio: 0.4  # motor minimum-displacement stop, fraction of max [est]; range 0.05..1
+      pump_max_speed_rpm: 3400.0  # pump maximum speed, H1 078 class (data sheet 'maximum speed') [cat]; range 500..10000
+      motor_max_speed_rpm: 5000.0  # motor maximum speed at reduced displacement, S51 110 class [est]; range 500..10000
       bulk_modulus_bar: 12000.0  # effective bulk modulus of oil + hoses [est]; range 1000..20000
       line_volume_l: 1.0  # oil volume of each loop line A, B [est]; range 0.05..20
       charge_pressure_bar: 25.0  # charge pressure [cat]; range 5..50

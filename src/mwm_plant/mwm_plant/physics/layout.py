@@ -165,7 +165,10 @@ P_E_FRMIN = 82  # firing friction power at minimum speed / P_max [1]
 P_PB_TMAX = 83  # holding torque per axle [N m]
 P_PB_RATE_ON = 84  # engage rate: holding torque / engage time [N m/s]
 P_PB_RATE_OFF = 85  # release rate: holding torque / release time [N m/s]
-NP = 86
+# environment envelope (limits.check_environment; not used by the kernel)
+P_LIM_PAYLOAD = 86  # maximum payload [kg]
+P_LIM_SLOPE = 87  # maximum |slope| [rad]
+NP = 88
 
 # ---------------------------------------------------------------- auxiliary outputs y
 Y_TID = 0  # engine net torque [N m]

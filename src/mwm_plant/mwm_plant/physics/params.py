@@ -79,6 +79,14 @@ SCHEMA: tuple[Spec, ...] = (
         1.0,
         "T_peak/T_rated - 1; <= 0.166 keeps the power peak at rated speed [est]",
     ),
+    _s(
+        "engine.overspeed_rpm",
+        2800.0,
+        1000.0,
+        8000.0,
+        RPM,
+        "engine speed above which diagnostics report overspeed (rated + about 15 %) [est]",
+    ),
     _s("engine.inertia_kgm2", 1.0, 0.05, 20.0, 1.0, "engine + pump rotating inertia J_CE [A.1]"),
     _s("engine.rack_time_constant_s", 0.1, 0.001, 2.0, 1.0, "fuel rack delay t_fr, eq. 4.7 [A.1]"),
     _s(
@@ -183,6 +191,22 @@ SCHEMA: tuple[Spec, ...] = (
         1.0,
         1.0,
         "motor minimum-displacement stop, fraction of max [est]",
+    ),
+    _s(
+        "hst.pump_max_speed_rpm",
+        3400.0,
+        500.0,
+        10000.0,
+        RPM,
+        "pump maximum speed, H1 078 class (data sheet 'maximum speed') [cat]",
+    ),
+    _s(
+        "hst.motor_max_speed_rpm",
+        5000.0,
+        500.0,
+        10000.0,
+        RPM,
+        "motor maximum speed at reduced displacement, S51 110 class [est]",
     ),
     _s(
         "hst.bulk_modulus_bar",
@@ -781,6 +805,8 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
     p[L.P_PB_TMAX] = si["wheels.park_brake_torque_nm"]
     p[L.P_PB_RATE_ON] = p[L.P_PB_TMAX] / si["wheels.park_brake_engage_time_s"]
     p[L.P_PB_RATE_OFF] = p[L.P_PB_TMAX] / si["wheels.park_brake_release_time_s"]
+    p[L.P_LIM_PAYLOAD] = si["body.max_payload_kg"]
+    p[L.P_LIM_SLOPE] = si["body.max_slope_rad"]
     p[L.P_B_M] = si["body.mass_kg"]
     p[L.P_B_LF] = si["body.cog_to_front_axle_m"]
     p[L.P_B_LR] = si["body.cog_to_rear_axle_m"]

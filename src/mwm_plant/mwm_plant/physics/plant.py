@@ -21,6 +21,7 @@ import numpy as np
 
 from . import layout as L
 from .kernel import hydraulic_energy, init_state, kinetic_energy, run
+from .limits import check_environment, finite
 from .params import load_params, pack
 from .surfaces import DEFAULT_TERRAIN, terrain
 
@@ -52,23 +53,11 @@ LOSS_KEYS: tuple[str, ...] = (
     "loading_work",
 )
 
-MAX_SLOPE_RAD = 0.6  # about 68 %: far beyond what the machine can climb
-
-
-def _finite(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        return float(value)
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {v}")
-    return v
+MAX_SLOPE_RAD = 0.6  # about 68 %: the largest body.max_slope_rad (limits.check_environment)
 
 
 def _in_range(name: str, value: Any, lo: float, hi: float) -> float:
-    v = _finite(name, value)
+    v = finite(name, value)
     if not lo <= v <= hi:
         raise ValueError(f"{name} = {v} is out of range [{lo}, {hi}]")
     return v
@@ -131,7 +120,7 @@ class Plant:
                 "engine_speed_request", engine_speed_request, 0.0, 1.2 * p[L.P_E_WMAX]
             )
         if gear_request is not None:
-            g = _finite("gear_request", gear_request)
+            g = finite("gear_request", gear_request)
             if g not in (0.0, 1.0, 2.0):
                 raise ValueError(f"gear_request must be 0 (keep), 1 or 2, got {gear_request!r}")
             new[L.U_GEAR_REQ] = g
@@ -154,7 +143,9 @@ class Plant:
         payload_mass: float | None = None,
     ) -> None:
         """Slope [rad], terrain name, f_r override (< 0: the terrain's), loading force [N],
-        payload [kg]. Omitted fields keep their value; all are checked before any applies."""
+        payload [kg]. Omitted fields keep their value; all are checked before any applies, the
+        combination against the machine's envelope (``limits.check_environment``: maximum
+        payload and slope, a slope the machine can stand on with that payload there)."""
         new = self.u.copy()
         surf = self.surface
         if slope is not None:
@@ -172,6 +163,7 @@ class Plant:
             new[L.U_FLOAD] = _in_range("loading_force", loading_force, 0.0, 2.0e5)
         if payload_mass is not None:
             new[L.U_PAYLOAD] = _in_range("payload_mass", payload_mass, 0.0, 5.0 * self.p[L.P_B_M])
+        check_environment(float(new[L.U_SLOPE]), surf, float(new[L.U_PAYLOAD]), self.p)
         self.u[:] = new
         self.surface = surf
 
