@@ -138,20 +138,30 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
         ex = SingleThreadedExecutor()
         ex.add_node(node)
         lock = threading.Lock()
-        sent: dict[int, float] = {}  # HCMD1 sequence -> monotonic send time
-        got: list[tuple[float, int, bool]] = []  # (receive time, sequence, park released)
+        sent: dict[int, float] = {}  # HCMD1 sequence -> monotonic time of its latest send
+        sent_all: list[float] = []  # every HCMD1 send time
+        # (receive time, send time, park released); a sequence repeats only after 92 s
+        got: list[tuple[float, float, bool]] = []
         diag: dict[str, dict[str, Any]] = {}
 
         def on_cmd(msg: ActuatorCommand) -> None:
-            got.append((time.monotonic(), round(msg.pump_current_a * 1e4), msg.park_brake_release))
+            t = time.monotonic()
+            with lock:
+                t_sent = sent.get(round(msg.pump_current_a * 1e4))
+            if t_sent is not None:
+                got.append((t, t_sent, msg.park_brake_release))
 
         history: list[tuple[float, str, int]] = []  # (time, item, level)
+        timeouts: list[tuple[float, int]] = []  # (time, HCMD1 timeouts so far)
 
         def on_diag(msg: DiagnosticArray) -> None:
             t = time.monotonic()
             for s in msg.status:
                 level = s.level[0] if isinstance(s.level, bytes) else int(s.level)
                 history.append((t, s.name.split(": ", 1)[-1], level))
+                if s.name.endswith("command timeout"):
+                    v = {kv.key: kv.value for kv in s.values}
+                    timeouts.append((t, int(v.get("HCMD1.timeouts", "0"))))
                 diag[s.name.split(": ", 1)[-1]] = {
                     "level": s.level[0] if isinstance(s.level, bytes) else int(s.level),
                     "message": s.message,
@@ -170,7 +180,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
             next_t = time.monotonic()
             while not stop.is_set():
                 k += 1
-                seq = 4000 + k % 5000
+                seq = k % 9200  # EdcCurrentA 0.0 .. 919.9 mA: within the 920 mA limit
                 frames = [("TSC1", {"EngOverrideCtrlMode": 1, "EngRqedSpeed_SpeedLimit": 1800})]
                 if k % 2 == 0:
                     frames.append(
@@ -192,6 +202,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
                     if name == "HCMD1":
                         with lock:
                             sent[seq] = time.monotonic()
+                            sent_all.append(sent[seq])
                     bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=True))
                 next_t += 0.010
                 stop.wait(max(0.0, next_t - time.monotonic()))
@@ -223,17 +234,22 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
         ecu_thread.join(2)
         time.sleep(1.2)  # one more diagnostics message
         with lock:
-            sent_c = dict(sent)
-        records = [(t, seq, pb, t - sent_c[seq]) for t, seq, pb in list(got) if seq in sent_c]
+            sends = list(sent_all)
+        records = [(t, t_sent, pb) for t, t_sent, pb in list(got) if t >= t_sent]
 
         def phase(a: float, b: float) -> tuple[list[float], int, int]:
-            lats = [lat for t, _s, _p, lat in records if a <= t - lat < b]
-            n_sent = sum(1 for t in sent_c.values() if a <= t < b)
+            lats = [t - t_sent for t, t_sent, _p in records if a <= t_sent < b]
+            n_sent = sum(1 for t in sends if a <= t < b)
             return lats, len(lats), n_sent
 
+        def timeouts_at(t_end: float) -> int:
+            return max([n for t, n in timeouts if t <= t_end], default=0)
+
+        # diagnostics come every 1 s: the first one after the flood's end counts it all
+        n_to = timeouts_at(t_flood1 + 1.05) - timeouts_at(t_flood0)
         recover = None
-        for t, _seq, pb, lat in records:
-            if t - lat >= t_flood1 and lat <= IN_CONTROL_LATENCY and pb:
+        for t, t_sent, pb in records:
+            if t_sent >= t_flood1 and t - t_sent <= IN_CONTROL_LATENCY and pb:
                 recover = t - t_flood1
                 break
         out: dict[str, Any] = {
@@ -242,6 +258,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
             "flood_rate": n_flood / max(t_flood1 - t_flood0, 1e-9),
             "recover_s": recover,
             "bridge_cpu_flood_pct": 100 * cpu_flood / max(t_flood1 - t_flood0, 1e-9),
+            "hcmd1_timeouts_during_flood": n_to,
             "queue_warn_during_flood": any(
                 item == "receive queue" and level == 1 and t_flood0 < t <= t_flood1 + 0.1
                 for t, item, level in history
@@ -263,6 +280,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
             out[f"{label.strip()}_delivered"] = [n_got, n_sent]
             out[f"{label.strip()}_p99_ms"] = 1000 * pct(lats, 0.99) if lats else None
         print(f"  bridge CPU during the flood: {out['bridge_cpu_flood_pct']:.0f} % of one core")
+        print(f"  HCMD1 command timeouts during the flood (+ <= 1 s after): {n_to}")
         warn = "yes" if out["queue_warn_during_flood"] else "no"
         print(f"  'receive queue' diagnostic WARN during the flood: {warn}")
         if recover is None:
