@@ -20,6 +20,7 @@ import pytest
 
 from mwm_can_bridge.hub import CanHub
 from mwm_can_bridge.j1939 import find_default_dbc
+from mwm_can_bridge.j1939.address_claim import ClaimState
 from mwm_can_bridge.j1939.bridge import BridgeConfig, J1939Bridge
 from mwm_can_bridge.j1939.bus import ResilientBus, make_bus_factory
 from mwm_can_bridge.j1939.codec import J1939Codec
@@ -241,6 +242,28 @@ class TestBridgeOnBus:
                     if m is not None and unpack_id(m.arbitration_id).pgn == 0xEE00:
                         seen.add(m.arbitration_id & 0xFF)
                 assert seen == {0x00, 0x03, 0x05}
+        finally:
+            peer.shutdown()
+
+    def test_invalid_identifier_does_not_take_the_engine_address(
+        self, bus_config: dict[str, str]
+    ) -> None:
+        """0xC4EE0400 (bits above bit 28 set) masked to 29 bit would be an Address Claimed with
+        NAME 0 from SA 0x00, beating the engine's NAME: it must be counted and ignored."""
+        peer = can.Bus(**bus_config)
+        try:
+            with BridgeOnBus(bus_config) as b:
+                assert wait_for(lambda: b.bridge.tx["EEC1"] > 0)
+                bad = can.Message(arbitration_id=0xC4EE0400, data=bytes(8), is_extended_id=True)
+                peer.send(bad)
+                assert wait_for(lambda: b.bridge.dispatcher.errors["bad_id"] == 1)
+                fid, data = b.codec.encode("RQST", {"RequestedPGN": 0xEE00}, source=0x27)
+                peer.send(can.Message(arbitration_id=fid, data=data, is_extended_id=True))
+                m = recv_until(peer, lambda m: (m.arbitration_id >> 8) == 0x18EEFF)
+                assert m is not None and m.arbitration_id & 0xFF != 0xFE  # not "cannot claim"
+                assert b.bridge.claim_states()["engine"] is ClaimState.CLAIMED
+                n = b.bridge.tx["EEC1"]
+                assert wait_for(lambda: b.bridge.tx["EEC1"] > n + 10)  # the engine goes on
         finally:
             peer.shutdown()
 
