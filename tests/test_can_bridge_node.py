@@ -1,6 +1,7 @@
 """can_bridge_node as a process (mirror mode, installed parameter file) on a python-can-remote
 hub: it claims four addresses, puts the controller's actuator_command on the bus as TSC1/HCMD1/
-TC1 from 0x27, transmits EEC1 from the plant state, and publishes its diagnostics."""
+TC1 from 0x27, transmits EEC1 from the plant state, and publishes its diagnostics; a burst of
+commands lost before the callback is counted."""
 
 from __future__ import annotations
 
@@ -46,9 +47,12 @@ def test_mirror_mode_node(workspace: Workspace, procs: ProcessGroup) -> None:
             name="can_bridge_node",
         )
         bridge.wait_for_line("J1939 bridge on", timeout=30)
-        probe = procs.spawn_python(probe_py, "--ns", NS, "--seconds", "2.5", name="probe")
+        probe = procs.spawn_python(
+            probe_py, "--ns", NS, "--seconds", "2.5", "--flood", "20000", name="probe"
+        )
         probe.wait_for_line("MATCHED", timeout=30)
         probe.wait_for_line("DONE", timeout=30)
+        flooded = int(probe.wait_for_line("FLOODED", timeout=60).split()[1])
         assert probe.wait(15) == 0
         stop.set()
         t.join(5)
@@ -75,3 +79,13 @@ def test_mirror_mode_node(workspace: Workspace, procs: ProcessGroup) -> None:
     assert last["can_bridge_node: address claim"]["level"] == 0
     assert int(last["can_bridge_node: messages"]["values"]["tx.HCMD1"]) > 100
     assert "can_bridge_node: command timeout" not in last  # mirror mode
+    # a burst of 20,000 actuator_commands at once: the ones lost in the DDS queues before the
+    # callback are counted (publication sequence numbers), and reported as a WARN
+    ros = last["can_bridge_node: ros inputs"]["values"]
+    received, lost = int(ros["actuator_command.received"]), int(ros["actuator_command.lost"])
+    print(f"actuator_command: {flooded} published, {received} received, {lost} counted lost")
+    assert lost > 0
+    assert flooded - 20 <= received + lost <= flooded  # every message accounted for
+    assert int(ros["machine_state.received"]) > 100
+    assert any(d["can_bridge_node: ros inputs"]["level"] == 1 for d in diags)
+    assert last["can_bridge_node: receive queue"]["level"] in (0, 1)
