@@ -13,6 +13,12 @@ Emulated controller applications (CAs), each with its own address claim:
 * ``transmission`` (default SA 0x03): ETC1, ETC2, HSTS1, HSTS2
 * ``cab`` (default SA 0x05, disabled with address -1): OPI1, once an operator input is known
 * ``ecu`` (mirror mode only, default SA 0x27): TSC1, HCMD1, TC1, HCMD2 from the controller node
+
+ECU mode, safety rules: a received request outside its range saturates (HCMD1 currents to the
+DBC maximum, TSC1 speed to [idle_speed, max_speed]) and is counted, it never rejects a command;
+an HCMD2 whose brake torque cannot be read is rejected and the previous HCMD2 request holds
+until its timeout; every safe command (HCMD1 timed out or never received) has 0 mA and the
+spring-applied park brake applied, which is released only while HCMD1 and HCMD2 are current.
 """
 
 from __future__ import annotations
