@@ -314,13 +314,23 @@ def test_ecu_commands_to_actuator_command(codec: J1939Codec) -> None:
     assert h.last("EEC1")["SrcAddrOfControllingDevForEngCtrl"] == 0x27
 
 
-def test_na_and_error_currents_are_zero_out_of_range_saturated(codec: J1939Codec) -> None:
+def test_na_currents_are_zero_error_rejects_out_of_range_saturated(codec: J1939Codec) -> None:
     h = Harness(codec)
     _currents(h, 600.0, 0.0, 450.0)
-    h.rx("HCMD1", {"EdcCurrentA": NA, "EdcCurrentB": ERROR, "D8Current": 400.0}, dest=0x03)
+    h.rx("HCMD1", {"EdcCurrentA": NA, "EdcCurrentB": NA, "D8Current": 400.0}, dest=0x03)
     cmd = h.commands[-1]
     assert (cmd.pump_current_a, cmd.pump_current_b) == (0.0, 0.0)
     assert cmd.motor_current == pytest.approx(0.4)
+    assert h.bridge.events["HCMD1_na_channels"] == 2
+    # an error indicator (0xFExx) or a reserved/indicator value (0xFBxx): the frame is rejected,
+    # the previous command (EDC A 0, D8 400 mA) holds, and no command is published for it
+    _currents(h, 600.0, 0.0, 450.0)
+    n = len(h.commands)
+    h.rx("HCMD1", {"EdcCurrentA": 100.0, "EdcCurrentB": ERROR, "D8Current": 400.0}, dest=0x03)
+    h.rx_raw(0x0CEF0327, (0xFB00).to_bytes(2, "little") + bytes(4) + b"\xff\xff")
+    assert len(h.commands) == n
+    assert h.bridge.events["HCMD1_rejected_error"] == 2
+    assert h.bridge.currents == (pytest.approx(0.6), 0.0, pytest.approx(0.45))
     # a current above its limit saturates to it (as a solenoid driver would), the rest of the
     # frame is kept; the frame is not rejected
     raw = (9300).to_bytes(2, "little") + bytes(2) + (4000).to_bytes(2, "little") + b"\xff\xff"

@@ -347,9 +347,14 @@ class J1939Bridge:
 
     def _on_hcmd1(self, msg: DecodedMessage, now: float) -> None:
         res = mapping.currents_from_signals(msg)
+        if res.reject is not None:
+            # the previous command holds until the HCMD1 timeout, then the safe state
+            self.events[f"HCMD1_rejected_{res.reject}"] += 1
+            self.rx_rejected_last = now
+            return
         self._count_clamped("HCMD1", res.clamped, now)
         if res.substituted:
-            self.events["HCMD1_na_or_error_channels"] += res.substituted
+            self.events["HCMD1_na_channels"] += res.substituted
         self.currents = (res.pump_current_a, res.pump_current_b, res.motor_current)
         self._mark_rx("HCMD1", msg, now)
         self._outputs.append(self._command(now))

@@ -325,25 +325,31 @@ def command_signals(cmd: Command) -> dict[str, dict[str, Value]]:
 
 @dataclass(frozen=True)
 class CurrentsResult:
-    """Decoded HCMD1: currents in A; ``clamped``: signals saturated to their DBC maximum."""
+    """Decoded HCMD1: currents in A; ``clamped``: signals saturated to their DBC maximum;
+    or ``reject`` reason (frame ignored: the previous command holds until the timeout)."""
 
     pump_current_a: float = 0.0
     pump_current_b: float = 0.0
     motor_current: float = 0.0
     clamped: tuple[str, ...] = ()
-    substituted: int = 0  # channels that were NA/error and set to 0 A
+    substituted: int = 0  # channels that were not available and set to 0 A
+    reject: str | None = None
 
 
 def currents_from_signals(d: DecodedMessage) -> CurrentsResult:
     """HCMD1 -> currents. A current above its DBC maximum (EDC 920 mA, D8 750 mA) saturates
     to that maximum, as the solenoid driver would (the channel is named in ``clamped``);
-    not available / error / indicator of a channel commands 0 A on that channel (the
-    de-energised solenoid: pump stroke 0 on that side, maximum motor displacement)."""
+    a channel *not available* commands 0 A on it (an ECU that does not drive that solenoid:
+    de-energised, pump stroke 0 on that side, maximum motor displacement); a channel *error*
+    or indicator (the ECU reports its own value as wrong, J1939's "not a number") rejects the
+    frame."""
     out: list[float] = []
     clamped: list[str] = []
     subst = 0
     for sig in ("EdcCurrentA", "EdcCurrentB", "D8Current"):
         v: float | None
+        if d.status[sig] in (Status.ERROR, Status.INDICATOR):
+            return CurrentsResult(reject="error")
         if d.status[sig] is Status.OUT_OF_RANGE:
             v = d.maximum(sig)
             clamped.append(sig)
