@@ -44,7 +44,7 @@ CASES: list[tuple[str, list[str] | str, list[str]]] = [
     (
         "yaml_syntax",
         "/**:\n  ros__parameters:\n    bitrate: [250000\n    mode: ecu\n",
-        ["params file", "line"],
+        ["params", "file", "line"],
     ),
 ]
 
