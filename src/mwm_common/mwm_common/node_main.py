@@ -25,6 +25,7 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
+import yaml
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -62,6 +63,28 @@ def check_declared(node: Node) -> None:
         raise UserError(unknown_keys_message("parameter", unknown, known))
 
 
+def params_file_errors(args: list[str] | None) -> str | None:
+    """The first problem with a ``--params-file`` of ``args`` (missing, unreadable, not YAML, not a
+    mapping), as one line naming the file and the line; None when all of them load. Checked before
+    rclpy.init, whose own parser prints a bare C-level error line first."""
+    argv = list(sys.argv if args is None else args)
+    files = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
+    for path in files:
+        try:
+            with open(path, encoding="utf-8") as f:
+                data = yaml.safe_load(f)
+        except OSError as exc:
+            return f"--params-file {path}: {exc.strerror or exc}"
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" line {mark.line + 1}" if mark is not None else ""
+            problem = getattr(exc, "problem", None) or str(exc)
+            return f"--params-file {path}:{where}: not valid YAML ({' '.join(problem.split())})"
+        if data is not None and not isinstance(data, dict):
+            return f"--params-file {path}: must be a mapping of node names to ros__parameters"
+    return None
+
+
 def run_node(
     name: str,
     make_node: Callable[[], Node],
@@ -69,6 +92,10 @@ def run_node(
     spin: Callable[[Node], None] | None = None,
 ) -> int:
     """Initialise rclpy, build the node, spin it until shutdown; return the exit code."""
+    problem = params_file_errors(args)
+    if problem is not None:
+        print(f"{name}: {problem}", file=sys.stderr)
+        return EXIT_USER_ERROR
     try:
         rclpy.init(args=args)
     except RuntimeError as exc:  # RCLError: e.g. a parameter file that does not parse
