@@ -1,11 +1,19 @@
-"""`mwm-analyze BAG`: analyse a recording of the graph (rosbag2 folder, MCAP or SQLite).
+"""`mwm-analyze BAG`: analyse a recording of the graph (rosbag2 folder or its MCAP file).
 
 Prints the summary of the working cycle recorded in BAG: fuel used [l], cycle time [s],
 distance [m], energy flows [kJ], time in each gear [s], maximum loop pressures [bar], and the
-completeness of the recording (state messages, gaps in machine time). Writes summary.json,
-the time series (timeseries.csv, which pandas reads) and the thesis-style plots (plots/time.png,
-plots/path.png: pedal/joystick, gear, engine speed, displacements, pressures, speed, slips) to
---out (default: BAG/analysis). ``--json`` prints the summary as one JSON object.
+completeness of the recording (state messages, gaps in machine time, messages lost before the
+recorder). Writes summary.json, the time series (timeseries.csv, which pandas reads) and the
+thesis-style plots (plots/time.png, plots/path.png: pedal/joystick, gear, engine speed,
+displacements, pressures, speed, slips) to --out (default: BAG/analysis). ``--json`` prints the
+summary as one JSON object.
+
+A damaged recording (a chunk whose CRC fails, overwritten bytes, fewer messages than its summary
+or metadata.yaml list) is refused with one line saying what was lost (time spans, messages per
+topic), exit code 2; ``--partial`` analyses what is whole after a warning. A recording its
+recorder did not close (killed) is read up to its last whole chunk, with a warning;
+``--repair`` rewrites such a recording (summary, footer, metadata.yaml) so that rosbags, the
+mcap library and ``ros2 bag`` read it again, keeping the original as ``<file>.orig``.
 """
 
 from __future__ import annotations
@@ -18,7 +26,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .bagio import read_messages
+from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
+from .bagio import typestore
 
 BAR = 1e5
 
@@ -40,11 +49,53 @@ def _stamp(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
-def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]:
+class DamagedRecording(RecordingError):
+    """The recording misses data in its middle (and no partial read was asked for)."""
+
+
+def damage_text(rec: Recording) -> str:
+    """What a damaged recording lost, in one line ('' when nothing)."""
+    parts = []
+    if rec.damage:
+        parts.append(describe_losses(rec, rec.damage))
+    if rec.state == "repaired" and rec.custom.get("mwm_repair_lost"):
+        parts.append("before its repair: " + rec.custom["mwm_repair_lost"])
+    return "; ".join(parts)
+
+
+def end_text(rec: Recording) -> str:
+    """The warning for a recording its recorder did not close ('' when closed)."""
+    if rec.closed and rec.state != "open":
+        if rec.state == "repaired" and rec.custom.get("mwm_repair_lost_at_end"):
+            return (
+                "repaired after a crash; lost at the end: " + rec.custom["mwm_repair_lost_at_end"]
+            )
+        return ""
+    t_end = (rec.messages[-1][1] - rec.start_ns) * 1e-9 if rec.messages else 0.0
+    period = rec.custom.get("mwm_flush_period_s", "")
+    pending = f"at most its last {period} s" if period else "its last messages"
+    lost = pending + " (the chunk it had not written yet)"
+    if rec.tail:
+        lost += "; " + describe_losses(rec, rec.tail)
+    return (
+        f"the recording was not closed (its recorder was killed?): read {len(rec.messages)} "
+        f"messages from {rec.chunks} whole chunks, t = 0-{t_end:.2f} s; lost at the end: {lost}"
+    )
+
+
+def load_columns(
+    bag: str | Path | Recording, partial: bool = False
+) -> tuple[dict[str, list[Any]], dict[str, int]]:
     """Time series of a recording: one row per machine_state, with the last operator input,
     actuator command, environment and controller status received before it (op_*, cmd_*,
     env_*, ctl_* columns, as in mwm-sim's time series). Also the message counts per topic
-    (machine_state_repeats: states the lockstep re-sent, left out of the series)."""
+    (machine_state_repeats: states the lockstep re-sent, left out of the series;
+    undecodable: messages that do not deserialise). DamagedRecording when data is missing in
+    the middle of the recording, unless ``partial``."""
+    rec = bag if isinstance(bag, Recording) else open_recording(bag)
+    lost = damage_text(rec)
+    if lost and not partial:
+        raise DamagedRecording(f"{rec.path} is damaged: lost {lost}")
     rows: list[dict[str, Any]] = []
     latest: dict[str, dict[str, Any]] = {"op_": {}, "cmd_": {}, "env_": {}, "ctl_": {}}
     prefix = {
@@ -55,8 +106,17 @@ def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]
     }
     counts: dict[str, int] = {}
     seen: set[int] = set()
-    for topic, _t, msg in read_messages(bag):
+    ts = typestore()
+    for topic, _t, raw in rec.messages:
         base = topic.rsplit("/", 1)[-1]
+        if base not in prefix and base != "machine_state":
+            counts[base] = counts.get(base, 0) + 1
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+        except Exception:  # noqa: BLE001 - a message that does not decode is damage
+            counts["undecodable"] = counts.get("undecodable", 0) + 1
+            continue
         counts[base] = counts.get(base, 0) + 1
         if base == "machine_state":
             stamp = _stamp(msg)
@@ -69,8 +129,12 @@ def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]
             for d in latest.values():
                 row.update(d)
             rows.append(row)
-        elif base in prefix:
+        else:
             latest[prefix[base]] = _flat(msg, prefix[base])
+    if counts.get("undecodable") and not partial:
+        raise DamagedRecording(
+            f"{rec.path} is damaged: {counts['undecodable']} messages do not decode"
+        )
     keys: list[str] = []
     for r in rows:
         for k in r:
@@ -83,7 +147,27 @@ def load_columns(bag: str | Path) -> tuple[dict[str, list[Any]], dict[str, int]]
     return cols, counts
 
 
-def summarize(cols: dict[str, list[Any]], counts: dict[str, int]) -> dict[str, Any]:
+def recording_info(rec: Recording) -> dict[str, Any]:
+    """Completeness of a recording: messages received and lost before the recorder (its own
+    counts, from publication sequence numbers), damage, an unclosed end."""
+    state = next(
+        ((r, n) for t, (r, n) in rec.recorder.items() if t.endswith("machine_state")), None
+    )
+    return {
+        "recorder_received_lost": {t: list(v) for t, v in rec.recorder.items()},
+        "states_received": state[0] if state else None,
+        "states_lost_before_recorder": state[1] if state else None,
+        "closed": rec.closed and rec.state != "open",
+        "state": rec.state,
+        "damage": damage_text(rec),
+        "lost_at_end": end_text(rec),
+        "chunks": rec.chunks,
+    }
+
+
+def summarize(
+    cols: dict[str, list[Any]], counts: dict[str, int], rec: Recording | None = None
+) -> dict[str, Any]:
     if not cols or not cols.get("t"):
         raise ValueError("the recording has no machine_state messages")
     t = cols["t"]
@@ -116,6 +200,7 @@ def summarize(cols: dict[str, list[Any]], counts: dict[str, int]) -> dict[str, A
         "state_gaps": len(gaps),
         "first_gap": list(gaps[0]) if gaps else None,
         "message_counts": counts,
+        **({"recording": recording_info(rec)} if rec is not None else {}),
     }
 
 
@@ -131,29 +216,74 @@ def format_summary(s: dict[str, Any]) -> str:
         "time in gear     " + ", ".join(f"{k}: {v:.1f} s" for k, v in s["time_in_gear_s"].items()),
         f"recording        {s['state_messages']} states every {s['state_tick_s'] * 1e3:.1f} ms, "
         f"{s['state_gaps']} gaps",
-        "energy flows [kJ]",
     ]
+    info = s.get("recording")
+    if info and info["states_received"] is not None:
+        n, k = info["states_received"], info["states_lost_before_recorder"]
+        lines.append(
+            f"recorder         recorded {n} of {n + k} states; {k} lost before the recorder"
+        )
+    if info and info["lost_at_end"]:
+        lines.append(f"not closed       {info['lost_at_end']}")
+    if info and info["damage"]:
+        lines.append(f"damaged          lost {info['damage']}")
+    lines.append("energy flows [kJ]")
     lines += [f"  {k:22s} {v:12.2f}" for k, v in s["energy_kj"].items()]
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="mwm-analyze", description=__doc__.split("\n")[0])
-    ap.add_argument("bag", help="rosbag2 folder")
+    ap.add_argument("bag", help="rosbag2 folder (metadata.yaml + MCAP) or an MCAP file")
     ap.add_argument("--out", default="", help="output folder (default BAG/analysis)")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument(
+        "--partial",
+        action="store_true",
+        help="analyse what is whole of a damaged recording (after a warning) instead of exit 2",
+    )
+    ap.add_argument(
+        "--repair",
+        action="store_true",
+        help="rewrite a recording left by a crash or damaged from its whole chunks, so that "
+        "every reader opens it (the original is kept as <file>.orig); no analysis",
+    )
     a = ap.parse_args(argv)
     bag = Path(a.bag)
-    if not (bag / "metadata.yaml").exists():
-        print(f"mwm-analyze: {bag} is not a rosbag2 folder (no metadata.yaml)", file=sys.stderr)
-        return 2
     try:
-        cols, counts = load_columns(bag)
-        summary = summarize(cols, counts)
-    except (ValueError, KeyError) as exc:
-        print(f"mwm-analyze: {exc}", file=sys.stderr)
+        if a.repair:
+            _rec, line = repair(bag)
+            print(line)
+            return 0
+        rec = open_recording(bag)
+        lost = damage_text(rec)
+        if lost:
+            if not a.partial:
+                print(
+                    f"mwm-analyze: {rec.path} is damaged: lost {lost}; --partial analyses the rest",
+                    file=sys.stderr,
+                )
+                return 2
+            print(f"mwm-analyze: warning: {rec.path} is damaged: lost {lost}", file=sys.stderr)
+        ending = end_text(rec)
+        if ending:
+            print(f"mwm-analyze: warning: {rec.path}: {ending}", file=sys.stderr)
+        for note in rec.notes:
+            print(f"mwm-analyze: warning: {rec.path}: {note}", file=sys.stderr)
+        cols, counts = load_columns(rec, partial=a.partial)
+        summary = summarize(cols, counts, rec)
+    except (RecordingError, ValueError, KeyError) as exc:
+        print(f"mwm-analyze: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    info = summary["recording"]
+    if info["states_lost_before_recorder"]:
+        print(
+            f"mwm-analyze: warning: {info['states_lost_before_recorder']} states were lost "
+            "before the recorder",
+            file=sys.stderr,
+        )
+    bag = rec.path
     out = Path(a.out) if a.out else bag / "analysis"
     out.mkdir(parents=True, exist_ok=True)
     import pandas as pd

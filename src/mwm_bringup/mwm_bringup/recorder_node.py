@@ -1,30 +1,44 @@
-"""recorder_node: record the graph's topics into a rosbag2 folder (MCAP storage).
+"""recorder_node: record the graph's topics into a rosbag2 folder (MCAP storage), crash-safe.
 
 A stand-in for ``ros2 bag record`` where rosbag2 is not installed: it subscribes with
-``raw=True`` (the serialised CDR bytes, as rosbag2 stores them) and writes them with the
-``rosbags`` library. The folder (metadata.yaml + .mcap) is what ``ros2 bag info`` / ``play`` and
-rosbags read. Reliable QoS with a deep queue, so at the graph's rates nothing is dropped; the
-counts per topic are logged at the end and written to ``<output>/record_counts.json``.
+``raw=True`` (the serialised CDR bytes, as rosbag2 stores them) and writes them with
+`mwm_bringup.bagwriter.BagWriter`: every chunk is closed and handed to the OS at most
+``flush_period_s`` after its first message, and metadata.yaml is rewritten with it, so a killed
+recorder loses at most that much (``mwm-analyze`` reads such a recording, ``mwm-analyze
+--repair`` rewrites it for other readers). The folder (metadata.yaml + .mcap) is what
+``ros2 bag info`` / ``play``, rosbags and the mcap library read. Reliable QoS with a deep queue;
+messages lost before the callbacks anyway (DDS queues under a flood) are counted per topic from
+the publication sequence numbers and reported in the diagnostics (WARN while any are lost) and
+in the recording (metadata.yaml ``custom_data.mwm_received_lost``). SIGINT / SIGTERM close the
+recording (summary, footer, final metadata.yaml); the counts per topic are also written to
+``<output>/record_counts.json``.
 
-Parameters: output (folder, must not exist), topics (relative names; default: the graph's).
+Parameters: output (folder to create, must not exist), topics (relative names; default: the
+graph's), flush_period_s (default 0.5, in [0.05, 1]).
+Publishes: diagnostics (1 Hz, steady clock).
 """
 
 from __future__ import annotations
 
 import json
 import sys
-import threading
+import time
 from pathlib import Path
 from typing import Any
 
-import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
-from rosbags.rosbag2 import StoragePlugin, Writer
 
+from mwm_common.counters import SequenceGaps
+from mwm_common.errors import UserError, check_number
+from mwm_common.node_main import check_declared, counting, run_node
+
+from .bagcheck import RECORDER_COUNTS_KEY
 from .bagio import typestore
+from .bagwriter import BagWriter
 
 TOPICS: dict[str, str] = {
     "machine_state": "mwm_interfaces/msg/MachineState",
@@ -35,6 +49,7 @@ TOPICS: dict[str, str] = {
     "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/clock": "rosgraph_msgs/msg/Clock",
 }
+FLUSH_PERIOD_RANGE = (0.05, 1.0)  # [s]: the most a crash may lose is what the issue allows
 
 
 def _ros_type(msgtype: str) -> Any:
@@ -61,70 +76,150 @@ class RecorderNode(Node):
                 read_only=True,
             ),
         )
-        out = str(self.get_parameter("output").value)
-        if not out:
-            raise ValueError("parameter 'output' is required")
+        self.declare_parameter(
+            "flush_period_s",
+            0.5,
+            ParameterDescriptor(
+                description="a chunk is written at most this long after its first message [s]; "
+                "a crash loses at most this much",
+                read_only=True,
+                dynamic_typing=True,
+            ),
+        )
+        check_declared(self)  # before the folder is created
+        out = self.get_parameter("output").value
+        if not isinstance(out, str) or not out:
+            raise UserError("output: required: the rosbag2 folder to create (must not exist)")
         self.path = Path(out)
         if self.path.exists():
-            raise ValueError(f"{self.path} exists; rosbag2 needs a new folder")
-        topics = list(self.get_parameter("topics").value)
+            raise UserError(f"output: {out!r} exists; a recording needs a new folder")
+        topics = self.get_parameter("topics").value
+        if (
+            not isinstance(topics, list)
+            or not topics
+            or any(not isinstance(t, str) for t in topics)
+        ):
+            raise UserError(f"topics: a list of topic names from {sorted(TOPICS)}, got {topics!r}")
         unknown = [t for t in topics if t not in TOPICS]
         if unknown:
-            raise ValueError(f"unknown topics {unknown}; known: {sorted(TOPICS)}")
+            raise UserError(f"topics: unknown {unknown}; known: {sorted(TOPICS)}")
+        flush = check_number(
+            "flush_period_s", self.get_parameter("flush_period_s").value, *FLUSH_PERIOD_RANGE
+        )
         self.get_logger().info(f"param output = {out!r}")
         self.get_logger().info(f"param topics = {topics!r}")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.ts = typestore()
-        self.writer = Writer(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
-        self.writer.open()
-        self.lock = threading.Lock()
+        self.get_logger().info(f"param flush_period_s = {flush!r}")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.writer = BagWriter(self.path, typestore(), flush_period_s=flush)
+        except OSError as exc:
+            raise UserError(f"output: cannot create {out!r}: {exc.strerror}") from None
+        self.closed = False
         self.counts: dict[str, int] = {}
+        self.gaps: dict[str, SequenceGaps] = {}
+        self._lost_reported: dict[str, int] = {}
         qos = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE)
         for rel in topics:
             msgtype = TOPICS[rel]
-            sub = self.create_subscription(
-                _ros_type(msgtype), rel, lambda m, r=rel: None, qos, raw=True
-            )
+            sub = self.create_subscription(_ros_type(msgtype), rel, lambda m: None, qos, raw=True)
             name = sub.topic_name
-            conn = self.writer.add_connection(name, msgtype, typestore=self.ts)
+            cid = self.writer.add_topic(name, msgtype)
             self.counts[name] = 0
-            self._bind(sub, conn, name)
+            self.gaps[name] = SequenceGaps()
+            self._lost_reported[name] = 0
+            sub.callback = counting(
+                self.gaps[name], self._writer_cb(cid, name), lambda s=sub: s.get_publisher_count()
+            )
+        self._book_counts()
+        self.writer.start()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        # wall-clock timers: chunks are written on time even when sim time stands still
+        self.create_timer(flush / 4, self._tick, clock=steady)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(f"recorder_node ready: recording {len(topics)} topics to {out}")
 
-    def _bind(self, sub: Any, conn: Any, name: str) -> None:
+    def _writer_cb(self, cid: int, name: str) -> Any:
         def cb(raw: bytes) -> None:
+            if self.closed:
+                return
             t = self.get_clock().now().nanoseconds
-            with self.lock:
-                self.writer.write(conn, t, raw)
-                self.counts[name] += 1
+            self.writer.write(cid, t, raw)
+            self.counts[name] += 1
 
-        sub.callback = cb
+        return cb
+
+    def _book_counts(self) -> None:
+        self.writer.set_custom(
+            {
+                RECORDER_COUNTS_KEY: json.dumps(
+                    {t: [g.received, g.lost] for t, g in self.gaps.items()}
+                )
+            }
+        )
+
+    def _tick(self) -> None:
+        if not self.closed:
+            self._book_counts()
+            self.writer.tick()
+
+    def _publish_diagnostics(self) -> None:
+        if self.closed:
+            return
+        values: dict[str, str] = {}
+        new_lost: dict[str, int] = {}
+        for name, g in self.gaps.items():
+            base = name.rsplit("/", 1)[-1] or name
+            values[f"{base}_received"] = str(g.received)
+            values[f"{base}_lost"] = str(g.lost)
+            if g.lost > self._lost_reported[name]:
+                new_lost[base] = g.lost - self._lost_reported[name]
+            self._lost_reported[name] = g.lost
+        values["chunks_written"] = str(self.writer.chunks)
+        values["bytes_written"] = str(self.writer.bytes_written)
+        values["flush_period_s"] = f"{self.writer.flush_period_s:g}"
+        values["last_flush_age_s"] = f"{time.monotonic() - self.writer.last_flush:.3f}"
+        warn = bool(new_lost)
+        message = (
+            "lost before the recorder in the last second: "
+            + ", ".join(f"{k} {v}" for k, v in new_lost.items())
+            if warn
+            else "ok"
+        )
+        status = DiagnosticStatus(
+            level=bytes([1 if warn else 0]),
+            name=f"{self.get_fully_qualified_name()}: recorder",
+            message=message,
+            hardware_id="mwm_bringup",
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
 
     def close(self) -> None:
-        with self.lock:
-            self.writer.close()
+        """Finish the recording (MCAP summary and footer, final metadata.yaml)."""
+        if self.closed:
+            return
+        self._book_counts()
+        self.closed = True
+        self.writer.close()
         (self.path / "record_counts.json").write_text(json.dumps(self.counts, indent=1))
-        self.get_logger().info(f"recorded: {self.counts}")
+        lost = {t: g.lost for t, g in self.gaps.items() if g.lost}
+        # plain stderr: the ROS context may be shut down already (no /rosout)
+        print(
+            f"[recorder_node] recorded {self.counts}; lost before the recorder: {lost or 0}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node: RecorderNode | None = None
-    code = 0
-    try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:
-        print(f"recorder_node: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node("recorder_node", RecorderNode, args)
 
 
 if __name__ == "__main__":
