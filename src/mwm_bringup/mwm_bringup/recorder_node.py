@@ -146,6 +146,8 @@ class RecorderNode(Node):
             t = self.get_clock().now().nanoseconds
             self.writer.write(cid, t, raw)
             self.counts[name] += 1
+            if self.counts[name] == 1:
+                self.get_logger().info(f"first message on {name}")
 
         return cb
 
