@@ -86,7 +86,11 @@ class Recording:
 
     @property
     def start_ns(self) -> int:
-        return self.messages[0][1] if self.messages else 0
+        """The recording's first log time: of its first message, or of a loss before it."""
+        known = [x.t0_ns for x in self.damage + self.tail if x.t0_ns is not None]
+        if self.messages:
+            known.append(self.messages[0][1])
+        return min(known) if known else 0
 
 
 # --------------------------------------------------------------------------- record parsing
