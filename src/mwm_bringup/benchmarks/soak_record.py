@@ -7,7 +7,8 @@
 
 The plant counts the states it publishes (diagnostics: states_published). For the last plant
 diagnostics message in the recording, the recorded machine_state messages stamped before it
-must be exactly that many. Prints the counts, the overruns and the message rates.
+must be exactly that many. Prints the counts, the overruns, the message rates and the
+recorder's own figures (messages lost before its callbacks, chunks, file size, damage).
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mwm_bringup.bagio import read_messages
+from mwm_bringup.bagcheck import open_recording
+from mwm_bringup.bagio import typestore
 from mwm_bringup.graph import GraphConfig
 from mwm_bringup.run import run_graph
 
@@ -44,8 +46,13 @@ def main() -> int:
     states: list[int] = []
     diags: list[tuple[int, dict[str, str]]] = []
     counts: dict[str, int] = {}
-    for topic, _t, msg in read_messages(bag):
+    rec = open_recording(bag)
+    ts = typestore()
+    for topic, _t, raw in rec.messages:
         counts[topic] = counts.get(topic, 0) + 1
+        if not topic.endswith(("/machine_state", "/diagnostics")):
+            continue
+        msg = ts.deserialize_cdr(raw, rec.types[topic])
         if topic.endswith("/machine_state"):
             states.append(_ns(msg.header.stamp))
         elif topic.endswith("/diagnostics"):
@@ -68,7 +75,14 @@ def main() -> int:
         f"{last['tick_period_p50_ms']}/{last['tick_period_p99_ms']}/"
         f"{last['tick_period_max_ms']} ms (last minute)"
     )
-    return 0 if recorded == published else 1
+    lost_rec = {t: lost for t, (_n, lost) in rec.recorder.items()}
+    size = sum(f.stat().st_size for f in rec.files)
+    print(
+        f"  recorder: {rec.chunks} chunks, {size / 1e6:.1f} MB, closed {rec.closed}, "
+        f"damage {len(rec.damage)}; lost before its callbacks: {lost_rec}"
+    )
+    ok = recorded == published and not rec.damage and not any(lost_rec.values())
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
