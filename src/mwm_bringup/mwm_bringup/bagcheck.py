@@ -255,6 +255,7 @@ class FileScan:
     closed: bool = False
     statistics: dict[int, int] | None = None  # messages per channel the summary lists
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
 
 def _msg_index_count(data: bytes, offset: int) -> tuple[int, int] | None:
@@ -282,6 +283,9 @@ def _read_summary(data: bytes) -> tuple[list[_ChunkIndex], dict[int, int] | None
     summary_start = _u64(data, f + 9)
     if not 8 <= summary_start <= f:
         return None
+    crc = _u32(data, f + 25)
+    if crc and zlib.crc32(data[summary_start : f + 25]) != crc:
+        return None  # a damaged summary: read the data section alone
     idx: list[_ChunkIndex] = []
     stats: dict[int, int] | None = None
     meta = _Chunk(0, 0, {}, {}, {}, [])
@@ -383,7 +387,9 @@ def scan_mcap(data: bytes) -> FileScan:
             except (_Bad, struct.error, UnicodeDecodeError):
                 scan.losses.append(Loss("a metadata record that does not parse", pos, end - pos))
         elif op == OP_DATA_END:
-            scan.closed = summary is not None
+            scan.closed = True  # the data section is complete
+            if summary is None:
+                scan.notes.append("its MCAP summary or footer is damaged (read without it)")
             break
         pos = end
     # what the summary knows: chunks not read, schemas / channels of a damaged first chunk
@@ -395,10 +401,11 @@ def scan_mcap(data: bytes) -> FileScan:
     for ci in index:
         if ci.offset in ok_chunks:
             continue
-        loss = next((x for x in scan.losses if x.offset <= ci.offset < x.offset + x.length), None)
-        if loss is None:
-            loss = Loss("a chunk listed in the summary is missing", ci.offset, ci.length)
-            scan.losses.append(loss)
+        hit = next((x for x in scan.losses if x.offset <= ci.offset < x.offset + x.length), None)
+        if hit is None:
+            hit = Loss("a chunk listed in the summary is missing", ci.offset, ci.length)
+            scan.losses.append(hit)
+        loss = hit
         loss.t0_ns = ci.t0 if loss.t0_ns is None else min(loss.t0_ns, ci.t0)
         loss.t1_ns = ci.t1 if loss.t1_ns is None else max(loss.t1_ns, ci.t1)
         if not any(k for k in loss.counts):
@@ -488,7 +495,8 @@ def _spans_from_neighbours(scan: FileScan, data: bytes) -> None:
 
 
 def _load_yaml(path: Path) -> dict[str, Any]:
-    from ruamel.yaml import YAML, YAMLError
+    from ruamel.yaml import YAML
+    from ruamel.yaml.error import YAMLError
 
     try:
         doc = YAML(typ="safe").load(path.read_text("utf8"))
@@ -572,6 +580,7 @@ def open_recording(path: str | Path) -> Recording:
         if scan.tail:
             rec.tail.append(scan.tail)
         rec.closed = rec.closed and scan.closed
+        rec.notes.extend(f"{f.name}: {n}" for n in scan.notes)
         if scan.statistics:
             for cid, n in scan.statistics.items():
                 t = topics.get(cid, f"channel {cid}")
@@ -646,6 +655,14 @@ def _check_counts(rec: Recording) -> None:
         for t, n in loss.counts.items():
             booked[t] = booked.get(t, 0) + n
     extra = {t: n - booked.get(t, 0) for t, n in short.items() if n > booked.get(t, 0)}
+    if not extra and rec.expected:
+        # every message listed is read or booked: a loss that holds none hit only an index
+        for loss in [x for x in rec.damage if not x.counts]:
+            rec.damage.remove(loss)
+            rec.notes.append(
+                f"bytes {loss.offset}-{loss.offset + loss.length} are damaged ({loss.what}) "
+                "but held no message (an index)"
+            )
     if extra:
         if len(rec.damage) == 1:  # the one loss found accounts for them
             for t, n in extra.items():

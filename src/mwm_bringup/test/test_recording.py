@@ -219,3 +219,47 @@ def test_console_entry_no_traceback(tmp_path: Path) -> None:
         timeout=60,
     )
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+
+
+def test_random_damage_is_never_read_as_whole(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """60 random overwrites (1 B to 8 KiB anywhere) and truncations: mwm-analyze either reads
+    every state (the bytes hit held no message: an index, the summary) or says in one line
+    what was lost, exit 2; with --partial the states it shows are exactly those that
+    survived. Never a traceback, never a partial figure passed off as whole."""
+    src = tmp_path / "src"
+    record(src)
+    whole = mcap_of(src).read_bytes()
+    meta = (src / "metadata.yaml").read_text()
+    rng = random.Random(20261215)
+    outcomes = {"whole": 0, "damaged": 0}
+    for i in range(60):
+        bag = tmp_path / f"b{i}"
+        bag.mkdir()
+        (bag / "metadata.yaml").write_text(meta.replace("src_0.mcap", f"b{i}_0.mcap"))
+        data = bytearray(whole)
+        if i % 4 == 3:
+            data = data[: rng.randrange(9, len(data))]
+        else:
+            n = rng.randint(1, 8192)
+            at = rng.randrange(0, len(data) - n)
+            data[at : at + n] = rng.randbytes(n)
+        mcap_of(bag).write_bytes(bytes(data))
+        code, out, err = run(capsys, str(bag), "--json")
+        assert "Traceback" not in err
+        if code == 0:
+            assert json.loads(out)["state_messages"] == N, err
+            outcomes["whole"] += 1
+            continue
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+        outcomes["damaged"] += 1
+        if "is damaged" not in err:  # the header itself is gone: not an MCAP file any more
+            assert "not an MCAP file" in err or "no machine_state" in err, err
+            continue
+        code, out, err = run(capsys, str(bag), "--json", "--partial")
+        if code == 0:
+            s = json.loads(out)
+            rec = open_recording(bag)
+            assert s["state_messages"] == rec.counts().get(STATE, 0) < N
+    assert outcomes["damaged"] >= 30  # most hits destroy data
