@@ -22,6 +22,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -233,6 +234,14 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except BrokenPipeError:  # `mwm-analyze BAG | head`: the reader left
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+def _main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="mwm-analyze", description=__doc__.split("\n")[0])
     ap.add_argument("bag", help="rosbag2 folder (metadata.yaml + MCAP) or an MCAP file")
     ap.add_argument("--out", default="", help="output folder (default BAG/analysis)")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import struct
+import time
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -700,6 +701,26 @@ def _base(topic: str) -> str:
 # --------------------------------------------------------------------------- repair
 
 
+def _writer_alive(custom: dict[str, str]) -> bool:
+    """Whether the process that wrote the recording runs (on this host)."""
+    import os
+    import socket
+
+    try:
+        pid = int(custom.get("mwm_writer_pid", "0"))
+    except ValueError:
+        return False
+    if pid <= 0 or custom.get("mwm_writer_host") != socket.gethostname():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def repair(path: str | Path) -> tuple[Recording, str]:
     """Rewrite a recording from its whole chunks (summary, footer, metadata.yaml), so that every
     reader opens it; the original file is kept as ``<file>.orig``. Returns the recording as read
@@ -709,6 +730,14 @@ def repair(path: str | Path) -> tuple[Recording, str]:
     from .bagwriter import LIBRARY, PROFILE, STATE_KEY, dump_yaml, metadata_dict, write_atomic
 
     rec = open_recording(path)
+    meta_file = rec.path / "metadata.yaml"
+    if rec.state == "open" and meta_file.is_file() and _writer_alive(rec.custom):
+        age = time.time() - meta_file.stat().st_mtime
+        if age < 2.0:  # the recorder rewrites it at least every flush period (<= 1 s)
+            raise RecordingError(
+                f"{rec.path}: still being written (metadata.yaml changed {age:.1f} s ago); "
+                "repair it after its recorder has stopped"
+            )
     if rec.closed and not rec.damage and not rec.tail and (rec.path / "metadata.yaml").is_file():
         return rec, f"{rec.path}: nothing to repair ({len(rec.messages)} messages, all whole)"
     if len(rec.files) != 1:

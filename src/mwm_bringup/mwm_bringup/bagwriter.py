@@ -25,6 +25,7 @@ the full message definitions, ``cdr`` channels with ``offered_qos_profiles`` met
 from __future__ import annotations
 
 import os
+import socket
 import time
 from collections.abc import Callable
 from io import StringIO
@@ -133,6 +134,8 @@ class BagWriter:
         self.custom: dict[str, str] = {
             STATE_KEY: "open",
             "mwm_flush_period_s": f"{self.flush_period_s:g}",
+            "mwm_writer_pid": str(os.getpid()),  # --repair refuses a recording still written
+            "mwm_writer_host": socket.gethostname(),
         }
         self.written: list[int] = []  # messages on disk per channel (closed chunks)
         self._pending: list[int] = []  # messages in the chunk in progress per channel

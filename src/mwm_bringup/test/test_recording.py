@@ -182,7 +182,12 @@ def test_crash_left_open_then_repair(tmp_path: Path, capsys: pytest.CaptureFixtu
         AnyReader([bag], default_typestore=typestore()),
     ):
         pass
-    # ... until it is repaired; the original is kept
+    # --repair refuses while its writer (here: this process) still writes it ...
+    code, out, err = run(capsys, "--repair", str(bag))
+    assert code == 2 and "still being written" in err
+    # ... and repairs it when that has stopped; the original is kept
+    old = (bag / "metadata.yaml").stat().st_mtime - 10
+    os.utime(bag / "metadata.yaml", (old, old))
     code, out, err = run(capsys, "--repair", str(bag))
     assert code == 0 and "repaired: recovered 3301 messages" in out
     assert "an incomplete chunk" in out
