@@ -94,6 +94,10 @@ def test_sigkill_loses_at_most_the_last_second(
         assert wall[0] < t_first
         # ... to at most 1 s before the kill (what was published later is lost)
         assert wall[-1] >= t_kill - 1.0, f"kill at +{after} s: lost {t_kill - wall[-1]:.2f} s"
+        print(
+            f"SIGKILL {after:.2f} s after the first state: {len(states)} states recorded, "
+            f"the last published {t_kill - wall[-1]:.3f} s before the kill"
+        )
         # fuel follows the states: sim_time k * 0.01, fuel k * 1e-6 m3
         assert summary["fuel_l"] == pytest.approx((sim[-1] - sim[0]) * 1e-4 * 1e3, rel=1e-9)
         # --repair: stock readers open it, with the same states
@@ -143,6 +147,12 @@ def test_clean_stop_closes_the_recording(
 
     with AnyReader([bag], default_typestore=typestore()) as reader:
         assert sum(c.msgcount for c in reader.connections) == len(r.messages)
+    from mcap.reader import make_reader
+
+    with open(bag / "bag_0.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == len(r.messages)
 
 
 @pytest.mark.timeout(120)

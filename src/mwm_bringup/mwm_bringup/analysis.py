@@ -221,8 +221,10 @@ def format_summary(s: dict[str, Any]) -> str:
     info = s.get("recording")
     if info and info["states_received"] is not None:
         n, k = info["states_received"], info["states_lost_before_recorder"]
+        rep = s["message_counts"].get("machine_state_repeats", 0)
         lines.append(
             f"recorder         recorded {n} of {n + k} states; {k} lost before the recorder"
+            + (f" (state messages, with {rep} lockstep repeats)" if rep else "")
         )
     if info and info["lost_at_end"]:
         lines.append(f"not closed       {info['lost_at_end']}")
