@@ -1,4 +1,4 @@
-"""`mwm-analyze BAG`: analyse a recording of the graph (rosbag2 folder or its MCAP file).
+"""`mwm-analyze BAG`: analyse a recording of the graph (rosbag2 folder, MCAP file or SQLite).
 
 Prints the summary of the working cycle recorded in BAG: fuel used [l], cycle time [s],
 distance [m], energy flows [kJ], time in each gear [s], maximum loop pressures [bar], and the

@@ -524,10 +524,12 @@ def open_recording(path: str | Path) -> Recording:
         folder = path
         if (path / "metadata.yaml").is_file():
             meta = _load_yaml(path / "metadata.yaml")
+            if meta.get("storage_identifier", "mcap") == "sqlite3":
+                return _open_sqlite(path)
             if meta.get("storage_identifier", "mcap") != "mcap":
                 raise RecordingError(
                     f"{path}: storage {meta.get('storage_identifier')!r}; "
-                    "mwm-analyze reads MCAP recordings"
+                    "mwm-analyze reads MCAP and SQLite recordings"
                 )
             names = [str(x) for x in meta.get("relative_file_paths") or []]
             files = [path / Path(x).name for x in names]
@@ -614,6 +616,28 @@ def open_recording(path: str | Path) -> Recording:
         rec.recorder = {str(k): (int(v[0]), int(v[1])) for k, v in stats.items()}
     except (ValueError, TypeError, IndexError, KeyError):
         rec.notes.append(f"custom_data {RECORDER_COUNTS_KEY} does not parse")
+    _check_counts(rec)
+    return rec
+
+
+def _open_sqlite(path: Path) -> Recording:
+    """A rosbag2 SQLite recording (``ros2 bag record -s sqlite3``), read with rosbags: SQLite
+    checks its own pages; no chunk-level damage report."""
+    from rosbags.highlevel import AnyReader, AnyReaderError
+
+    from .bagio import typestore
+
+    rec = Recording(path=path, files=sorted(path.glob("*.db3")), types={}, messages=[])
+    try:
+        with AnyReader([path], default_typestore=typestore()) as reader:
+            for conn in reader.connections:
+                rec.types[conn.topic] = conn.msgtype
+                rec.expected[conn.topic] = rec.expected.get(conn.topic, 0) + conn.msgcount
+            rec.messages = [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+    except (AnyReaderError, OSError, ValueError) as exc:
+        raise RecordingError(f"{path}: {' '.join(str(exc).split())}") from None
+    except Exception as exc:  # noqa: BLE001 - sqlite3.DatabaseError etc.: a damaged file
+        raise RecordingError(f"{path}: the SQLite file is damaged ({exc})") from None
     _check_counts(rec)
     return rec
 

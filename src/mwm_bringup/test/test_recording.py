@@ -268,3 +268,23 @@ def test_random_damage_is_never_read_as_whole(
             rec = open_recording(bag)
             assert s["state_messages"] == rec.counts().get(STATE, 0) < N
     assert outcomes["damaged"] >= 30  # most hits destroy data
+
+
+def test_sqlite_recording(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`ros2 bag record -s sqlite3` recordings still open (rosbags writes the same format)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    bag = tmp_path / "b"
+    ts = typestore()
+    with Writer(bag, version=8, storage_plugin=StoragePlugin.SQLITE3) as w:
+        c = w.add_connection(STATE, "mwm_interfaces/msg/MachineState", typestore=ts)
+        for k in range(300):
+            m = MachineState()
+            m.sim_time = k * 0.01
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * TICK_NS, 1_000_000_000)
+            m.fuel_used = k * 1e-6
+            w.write(c, k * TICK_NS, serialize_message(m))
+    code, out, err = run(capsys, str(bag), "--json")
+    assert code == 0 and err == ""
+    s = json.loads(out)
+    assert s["state_messages"] == 300 and s["fuel_l"] == pytest.approx(299e-3)
