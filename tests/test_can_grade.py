@@ -260,7 +260,8 @@ def test_emergency_stop_over_can_applies_the_maximum_brake(grade_run: dict[str, 
     t_max = defaults()["wheels.max_brake_torque_nm"]  # the plant's limit, not a copy
     assert ESTOP_NM > t_max  # the request is over-range
     cmds = grade_run["estop_commands"]
-    assert cmds[-1].brake_torque_front == ESTOP_NM  # the bridge passes the request through
+    # the bridge passes the request through (also its safe commands after a timeout keep it)
+    assert all(c.brake_torque_front == c.brake_torque_rear == ESTOP_NM for c in cmds), cmds
     states = grade_run["estop_states"]
     t0 = states[0].sim_time
     v0 = grade_run["estop_v0"]
@@ -281,4 +282,6 @@ def test_emergency_stop_over_can_applies_the_maximum_brake(grade_run: dict[str, 
     assert 0.5 * t_max < peak_f <= t_max * (1 + 1e-9), peak_f
     assert 0.5 * t_max < peak_r <= t_max * (1 + 1e-9), peak_r
     after = [s for s in states if s.sim_time >= stop.sim_time + 0.5]
-    assert after and all(abs(s.velocity) < 0.01 for s in after)
+    assert after, "too short after the stop"
+    v_max = max(abs(s.velocity) for s in after)
+    assert v_max < 0.01, v_max  # it stays stopped

@@ -429,13 +429,16 @@ def test_every_safe_command_applies_the_park_brake(codec: J1939Codec) -> None:
     assert {d.name: d for d in h.bridge.diagnostics(h.t)}["command timeout"].values[
         "park_brake"
     ] == "released"
-    # HCMD2 stops, HCMD1 goes on: after the 60 ms HCMD2 timeout the park brake is applied
+    # HCMD2 (last request: 1500 N m per axle) stops, HCMD1 goes on: after the 60 ms HCMD2
+    # timeout the park brake is applied and the service brakes keep the last request
+    _hcmd2(h, 1500, 1500, 1)
     for _ in range(8):
         _currents(h, 700.0, 0.0, 400.0)
         h.run(0.010)
     assert h.bridge.rxcmd["HCMD2"].timed_out
     cmd = h.commands[-1]
     assert cmd.pump_current_a == pytest.approx(0.7) and cmd.park_brake_release is False
+    assert (cmd.brake_torque_front, cmd.brake_torque_rear) == (1500.0, 1500.0)
     # HCMD2 back, then the ECU falls silent: HCMD1 timeout -> safe command, park brake applied
     _hcmd2(h, 0, 0, 1)
     _currents(h, 700.0, 0.0, 400.0)

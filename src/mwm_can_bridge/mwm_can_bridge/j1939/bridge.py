@@ -18,7 +18,8 @@ ECU mode, safety rules: a received request outside its range saturates (HCMD1 cu
 DBC maximum, TSC1 speed to [idle_speed, max_speed]) and is counted, it never rejects a command;
 an HCMD2 whose brake torque cannot be read is rejected and the previous HCMD2 request holds
 until its timeout; every safe command (HCMD1 timed out or never received) has 0 mA and the
-spring-applied park brake applied, which is released only while HCMD1 and HCMD2 are current.
+spring-applied park brake applied, which is released only while HCMD1 and HCMD2 are current;
+the service brakes keep the last accepted HCMD2 request after its timeout (never dropped to 0).
 """
 
 from __future__ import annotations
@@ -412,8 +413,11 @@ class J1939Bridge:
             cmd.engine_speed_request = self.operator_speed_demand(now)
         if self._fresh("TC1", now):
             cmd.gear_request = self.gear_request
+        # service brakes: the last accepted request, also after the HCMD2 timeout (never
+        # dropped to 0 N m while the park brake is still engaging; the plant's watchdog keeps
+        # them the same way); 0 N m before the first HCMD2
+        cmd.brake_torque_front, cmd.brake_torque_rear = self.brakes
         if self._fresh("HCMD2", now):
-            cmd.brake_torque_front, cmd.brake_torque_rear = self.brakes
             cmd.diff_lock = self.diff_lock
             # spring-applied park brake: released only while HCMD1 and HCMD2 are current
             cmd.park_brake_release = self.park_brake_release and self._fresh("HCMD1", now)
