@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
     ],
+    package_data={package_name: ["py.typed"]},
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="mwm-hil maintainers",
