@@ -21,10 +21,12 @@ and advances one tick. A missing answer is asked for again (state re-published) 
 command watchdog then acting in machine time.
 
 Command watchdog: with no valid actuator_command for ``command_timeout_s`` (wall time, or
-machine time in lockstep) the solenoid currents fall to zero (pump to neutral as a real EDC
-does; D8 unpowered = maximum displacement) and the engine request to idle; service brake
-torques keep their last value. A command with NaN / out-of-range values is rejected and
-counted, the last good one kept until the timeout.
+machine time in lockstep), and before the first one, the solenoid currents fall to zero (pump to
+neutral as a real EDC does; D8 unpowered = maximum displacement), the engine request to idle and
+the park brake is applied (release pressure off); service brake torques keep their last value.
+Command fields outside their physical range are saturated (``limits.clamp_command``, counted
+per field); a command with a NaN / infinite field is rejected and counted, the last good one
+kept until the timeout.
 
 Parameters: the physics parameters of ``mwm_plant/config/plant.yaml`` are declared with their
 dotted names (``engine.max_power_kw``, ...), defaults from that file or from ``params_file``;
