@@ -112,6 +112,13 @@ def test_two_machines_side_by_side_and_reset(
         assert not res[0].successful and "lava" in res[0].reason
         res = p2.set_params("plant_node", {"actuators.pcor_start_pressure_bar": 450.0})
         assert not res[0].successful
+        # outside the machine's envelope (issue 11): refused with the reason, nothing applied
+        res = p2.set_params("plant_node", {"environment.payload_kg": 14000.0})
+        assert not res[0].successful and "maximum payload 2500 kg" in res[0].reason
+        res = p2.set_params("plant_node", {"environment.surface": "ice"})
+        assert not res[0].successful and "cannot stand on ice" in res[0].reason
+        res = p2.set_params("plant_node", {"engine.max_power_kw": 80})  # an integer: accepted
+        assert res[0].successful
         p2.spin_for(0.5)
         assert p2.states[-1].slope == pytest.approx(0.1)
         assert p2.states[-1].total_mass == pytest.approx(7400.0)
