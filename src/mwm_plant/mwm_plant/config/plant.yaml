@@ -35,7 +35,7 @@ plant_node:
       pump_displacement_cc: 78.0  # H1 pump maximum displacement [cat]; range 5..500
       motor_displacement_cc: 110.0  # S51 motor maximum displacement [cat]; range 5..500
       motor_min_ratio: 0.4  # motor minimum-displacement stop, fraction of max [est]; range 0.05..1
-      pump_max_speed_rpm: 3400.0  # pump maximum speed, H1 078 class (data sheet 'maximum speed') [cat]; range 500..10000
+      pump_max_speed_rpm: 3400.0  # pump maximum speed, H1 078 class (data sheet figure as recalled, not checked) [est]; range 500..10000
       motor_max_speed_rpm: 5000.0  # motor maximum speed at reduced displacement, S51 110 class [est]; range 500..10000
       bulk_modulus_bar: 12000.0  # effective bulk modulus of oil + hoses [est]; range 1000..20000
       line_volume_l: 1.0  # oil volume of each loop line A, B [est]; range 0.05..20
@@ -100,5 +100,5 @@ plant_node:
       gravity_m_s2: 9.81  # g [thesis]; range 9.7..9.9
       payload_ahead_of_front_axle_m: 1.0  # payload CoG ahead of the front axle (forks) [est]; range -10..10
       payload_height_m: 1.0  # payload CoG height [est]; range 0..10
-      max_payload_kg: 2500.0  # largest accepted payload: rated load of the thesis' GTH-5519 class (5,500 lb) [cat]; range 0..100000
+      max_payload_kg: 2500.0  # largest accepted payload: rated load of the thesis' GTH-5519 (5,500 lb, its name) [est]; range 0..100000
       max_slope_rad: 0.4  # largest accepted |slope| (42 %, a telehandler's gradeability class) [est]; range 0..0.6

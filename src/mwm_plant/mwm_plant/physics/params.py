@@ -198,7 +198,7 @@ SCHEMA: tuple[Spec, ...] = (
         500.0,
         10000.0,
         RPM,
-        "pump maximum speed, H1 078 class (data sheet 'maximum speed') [cat]",
+        "pump maximum speed, H1 078 class (data sheet figure as recalled, not checked) [est]",
     ),
     _s(
         "hst.motor_max_speed_rpm",
@@ -522,7 +522,7 @@ SCHEMA: tuple[Spec, ...] = (
         0.0,
         100000.0,
         1.0,
-        "largest accepted payload: rated load of the thesis' GTH-5519 class (5,500 lb) [cat]",
+        "largest accepted payload: rated load of the thesis' GTH-5519 (5,500 lb, its name) [est]",
     ),
     _s(
         "body.max_slope_rad",
