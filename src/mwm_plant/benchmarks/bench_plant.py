@@ -105,6 +105,7 @@ def main() -> None:
     U[:, L.U_WREQ] = 2000 * RPM
     U[:, L.U_C1], U[:, L.U_C2], U[:, L.U_C3] = 0.857, 33.822, 0.347
     U[:, L.U_FR] = 0.05
+    U[:, L.U_PARK_REL] = 1.0  # park brake released: driving
     run_batch(X, U, P, Y, 10)  # compile
     nsteps = round(a.batch_seconds / base[L.P_DT])
     t0 = time.perf_counter()
