@@ -10,7 +10,7 @@ from collections.abc import Iterator
 import pytest
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
-from helpers.ros_probe import RosProbe
+from helpers.ros_probe import RosProbe, diag_values
 from helpers.workspace import Workspace
 from std_srvs.srv import Trigger
 
@@ -53,13 +53,17 @@ def test_real_time_drive_watchdog_and_bad_commands(
     assert len(probe.states) - n0 > 300  # 100 Hz
     assert st.pump_displacement_ratio == pytest.approx((0.7 - 0.35) / 0.47, abs=0.01)
     assert st.velocity > 0.5 and not st.engine_stalled
-    # NaN and out-of-range commands are rejected and counted; the last good one is kept
+    # NaN commands are rejected and counted, the last good one is kept; an out-of-range field
+    # is saturated (issue 11: D8 current 2 A -> its 0.75 A maximum) and counted per field
     bad = dict(drive, pump_current_a=float("nan"))
     probe.spin_for(0.05, action=lambda: probe.publish_command(**bad))
     probe.spin_for(0.05, action=lambda: probe.publish_command(**dict(drive, motor_current=2.0)))
     probe.spin_for(1.2, action=lambda: probe.publish_command(**drive))
     d = probe.last_diag()
     assert int(d["rejected_commands"]) >= 2
+    assert int(d["clamped.motor_current"]) >= 1 and d["clamped.pump_current_a"] == "0"
+    warned = [diag_values(a, "plant").get("_message", "") for a in probe.diags]
+    assert any("actuator_command" in m and "rejected" in m for m in warned)
     assert probe.states[-1].pump_displacement_ratio == pytest.approx(0.745, abs=0.01)
     assert d["command_timeout"] == "False"
     # commands stop: within the 0.1 s timeout the currents fall to zero -> pump to neutral

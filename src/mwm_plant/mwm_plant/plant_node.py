@@ -208,6 +208,7 @@ class PlantNode(Node):
         self.rejected_environment = 0
         self.clamped = dict.fromkeys((*RANGED_FIELDS, "gear_request"), 0)
         self.clamped_reported = 0
+        self.rejected_reported = (0, 0)
         self.commands = 0
         self.overruns = 0
         self.ticks = 0
@@ -547,6 +548,14 @@ class PlantNode(Node):
         if st["relief_valve_open"]:
             level = max(level, warn)
             msgs.append("relief valve open")
+        rejected = (self.rejected_commands, self.rejected_environment)
+        if rejected != self.rejected_reported:
+            level = max(level, warn)
+            msgs.append(
+                f"rejected: {rejected[0] - self.rejected_reported[0]} actuator_command,"
+                f" {rejected[1] - self.rejected_reported[1]} work_environment"
+            )
+        self.rejected_reported = rejected
         n_clamped = sum(self.clamped.values())
         if n_clamped > self.clamped_reported:
             level = max(level, warn)
