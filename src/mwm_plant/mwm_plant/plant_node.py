@@ -569,6 +569,10 @@ class PlantNode(Node):
                 f" actuator_command, {lost[1] - self.lost_reported[1]} work_environment"
             )
         self.lost_reported = lost
+        lifted = [a for a in ("front", "rear") if st[f"{a}_normal_force"] <= 0.0]
+        if lifted:  # the machine would tip: the 2D body only clips the normal force at 0
+            level = max(level, warn)
+            msgs.append(f"{' and '.join(lifted)} axle lifted")
         over = overspeed(st, self.plant.params)
         if over:
             level = error
@@ -603,6 +607,7 @@ class PlantNode(Node):
             "work_environment.received": str(self.gaps_env.received),
             "work_environment.lost": str(self.gaps_env.lost),
             "overspeed": "; ".join(over) or "none",
+            "axle_lifted": " ".join(lifted) or "none",
             "lockstep_timeouts": str(self.lockstep_timeouts),
             "energy_balance_error_j": f"{st['energy']['balance_error']:.1f}",
         }
