@@ -72,7 +72,7 @@ def test_bad_parameter_files(workspace: Workspace, ros_env: dict[str, str], tmp_
     h = tmp_path / "broken.yaml"
     h.write_text("/**:\n  ros__parameters:\n    rate_hz: [100\n")
     line = error_line(run_plant(workspace, ros_env, "--params-file", str(h)))
-    assert "params file" in line.lower() and "line" in line
+    assert str(h) in line and "line " in line
 
 
 def test_integer_for_a_double_is_accepted(workspace: Workspace, ros_env: dict[str, str]) -> None:
