@@ -7,6 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
 pytestmark = pytest.mark.ros_graph
@@ -76,34 +77,24 @@ def test_bad_parameter_files(workspace: Workspace, ros_env: dict[str, str], tmp_
 
 
 def test_integer_for_a_double_is_accepted(workspace: Workspace, ros_env: dict[str, str]) -> None:
-    """-p engine.max_power_kw:=100 (an integer) and -p rate_hz:=100 start the node; lockstep
-    without a commander never starts, so a short run time ends it (timeout, not an error)."""
+    """-p engine.max_power_kw:=100 and -p rate_hz:=100 (integers for doubles) start the node:
+    it publishes machine states; SIGTERM then ends it with exit code 0."""
     exe = str(workspace.executable("mwm_plant", "plant_node"))
+    args = ["-p", "engine.max_power_kw:=100", "-p", "rate_hz:=100"]
     proc = subprocess.Popen(
-        [
-            exe,
-            "--ros-args",
-            "-r",
-            "__ns:=/cfg",
-            "-p",
-            "engine.max_power_kw:=100",
-            "-p",
-            "rate_hz:=100",
-        ],
+        [exe, "--ros-args", "-r", "__ns:=/cfg", *args],
         env=ros_env,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
     )
     try:
-        assert proc.stdout is not None
-        for line in proc.stdout:
-            if "plant_node ready" in line:
-                break
-            assert "plant_node: " not in line, line
-        else:
-            pytest.fail("plant_node ended before it was ready")
+        # spinning: states arrive (a SIGTERM before rclpy.spin is a separate mwm_common race)
+        with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns="/cfg") as probe:
+            probe.wait_for(lambda: len(probe.states) > 3, timeout=30)
+            assert probe.states[-1].total_mass == 7000.0
     finally:
         proc.terminate()
         rest = proc.communicate(timeout=20)[0]
     assert proc.returncode == 0, rest
+    assert "plant_node ready" in rest and "plant_node: " not in rest
