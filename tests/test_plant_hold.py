@@ -12,6 +12,8 @@ from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
+from mwm_interfaces.msg import WorkEnvironment
+
 pytestmark = pytest.mark.ros_graph
 
 GRADE_25 = math.atan(0.25)  # 0.2450 rad
@@ -95,3 +97,12 @@ def test_emergency_stop_over_range_brake_applies_the_maximum(
     assert int(d["clamped.brake_torque_front"]) > 10 and int(d["clamped.brake_torque_rear"]) > 10
     assert d["rejected_commands"] == "0"
     assert int(d["actuator_command.received"]) > 400 and d["actuator_command.lost"] == "0"
+    # the environment (0.45 rad, 14 t) on the topic: rejected, counted, not applied
+    env = WorkEnvironment(slope=0.45, surface="field_path_dry", payload_mass=14000.0)
+    env.rolling_resistance = -1.0
+    probe.wait_for(lambda: probe.pub_env.get_subscription_count() > 0)
+    probe.pub_env.publish(env)
+    probe.wait_for(lambda: probe.last_diag().get("rejected_environment") == "1", timeout=5)
+    st = probe.states[-1]
+    assert st.slope == 0.0 and st.payload_mass == 0.0
+    assert "work_environment" in probe.last_diag()["_message"]
