@@ -21,10 +21,12 @@ and advances one tick. A missing answer is asked for again (state re-published) 
 command watchdog then acting in machine time.
 
 Command watchdog: with no valid actuator_command for ``command_timeout_s`` (wall time, or
-machine time in lockstep) the solenoid currents fall to zero (pump to neutral as a real EDC
-does; D8 unpowered = maximum displacement) and the engine request to idle; service brake
-torques keep their last value. A command with NaN / out-of-range values is rejected and
-counted, the last good one kept until the timeout.
+machine time in lockstep), and before the first one, the solenoid currents fall to zero (pump to
+neutral as a real EDC does; D8 unpowered = maximum displacement), the engine request to idle and
+the park brake is applied (release pressure off); service brake torques keep their last value.
+Command fields outside their physical range are saturated (``limits.clamp_command``, counted
+per field); a command with a NaN / infinite field is rejected and counted, the last good one
+kept until the timeout.
 
 Parameters: the physics parameters of ``mwm_plant/config/plant.yaml`` are declared with their
 dotted names (``engine.max_power_kw``, ...), defaults from that file or from ``params_file``;
@@ -206,6 +208,7 @@ class PlantNode(Node):
         self.rejected_environment = 0
         self.clamped = dict.fromkeys((*RANGED_FIELDS, "gear_request"), 0)
         self.clamped_reported = 0
+        self.rejected_reported = (0, 0)
         self.commands = 0
         self.overruns = 0
         self.ticks = 0
@@ -545,6 +548,14 @@ class PlantNode(Node):
         if st["relief_valve_open"]:
             level = max(level, warn)
             msgs.append("relief valve open")
+        rejected = (self.rejected_commands, self.rejected_environment)
+        if rejected != self.rejected_reported:
+            level = max(level, warn)
+            msgs.append(
+                f"rejected: {rejected[0] - self.rejected_reported[0]} actuator_command,"
+                f" {rejected[1] - self.rejected_reported[1]} work_environment"
+            )
+        self.rejected_reported = rejected
         n_clamped = sum(self.clamped.values())
         if n_clamped > self.clamped_reported:
             level = max(level, warn)
@@ -558,6 +569,10 @@ class PlantNode(Node):
                 f" actuator_command, {lost[1] - self.lost_reported[1]} work_environment"
             )
         self.lost_reported = lost
+        lifted = [a for a in ("front", "rear") if st[f"{a}_normal_force"] <= 0.0]
+        if lifted:  # the machine would tip: the 2D body only clips the normal force at 0
+            level = max(level, warn)
+            msgs.append(f"{' and '.join(lifted)} axle lifted")
         over = overspeed(st, self.plant.params)
         if over:
             level = error
@@ -592,6 +607,7 @@ class PlantNode(Node):
             "work_environment.received": str(self.gaps_env.received),
             "work_environment.lost": str(self.gaps_env.lost),
             "overspeed": "; ".join(over) or "none",
+            "axle_lifted": " ".join(lifted) or "none",
             "lockstep_timeouts": str(self.lockstep_timeouts),
             "energy_balance_error_j": f"{st['energy']['balance_error']:.1f}",
         }
