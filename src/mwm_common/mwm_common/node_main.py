@@ -114,6 +114,11 @@ def run_node(
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # RCLError from spin or a callback when SIGINT/SIGTERM shut the context down between
+        # the node's construction and the spin: a clean stop, not a failure
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             try:
