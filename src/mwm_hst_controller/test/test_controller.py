@@ -202,12 +202,33 @@ def test_safe_output() -> None:
     assert out.engine_speed_request == pytest.approx(850.0 * RPM)
     assert out.status.plant_state_stale and out.status.rejected_inputs == 3
     assert out.gear_request == 0
+    assert out.park_brake_release is False  # the spring applies the park brake
+    assert out.command_kwargs()["park_brake_release"] is False
 
 
 def test_invalid_feedback_gives_safe_output() -> None:
     c = HstController(P)
     out = c.update(0.0, fwd(accelerator_pedal=1.0), fb(float("nan")))
     assert out.safe_state and out.pump_current_a == 0.0
+    assert out.park_brake_release is False
+
+
+def test_park_brake_released_only_while_controlling() -> None:
+    """Released (true) in normal control, also at standstill with the hold brake; applied
+    (false) when the operator is lost (neutral input, hold brake and park brake) and in the
+    safe state; released again once the operator is back."""
+    c = HstController(P)
+    driving = c.update(0.0, fwd(accelerator_pedal=1.0), fb(1600.0, v=1.0))
+    assert driving.park_brake_release is True and driving.command_kwargs()["park_brake_release"]
+    parked = c.update(0.01, OperatorCommand(), fb(850.0, v=0.0))
+    assert parked.hold_brake_active and parked.park_brake_release is True
+    lost = c.update(0.02, OperatorCommand(), fb(850.0, v=0.0), operator_lost=True)
+    assert lost.park_brake_release is False
+    assert lost.hold_brake_active and lost.brake_torque_front == P.brake.hold_torque
+    assert lost.pump_current_a == 0.0 and lost.pump_current_b == 0.0
+    back = c.update(0.03, fwd(accelerator_pedal=1.0), fb(1600.0, v=0.0))
+    assert back.park_brake_release is True
+    assert c.safe_output(stale=True).park_brake_release is False
 
 
 @pytest.mark.parametrize(

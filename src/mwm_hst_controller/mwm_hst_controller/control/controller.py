@@ -56,7 +56,8 @@ def safe_output(
     params: ControllerParams, *, stale: bool = False, rejected_inputs: int = 0
 ) -> ControllerOutput:
     """The safe state: pump solenoids off (swashplate centred: neutral), D8 off (motor at maximum
-    displacement), service brakes at the hold torque on both axles, engine idle, gear kept."""
+    displacement), service brakes at the hold torque on both axles, park brake applied (release
+    pressure off), engine idle, gear kept."""
     n_idl = params.engine.n_idl_rpm * RPM
     hold = params.brake.hold_torque
     status = ControllerStatusData(
@@ -81,6 +82,7 @@ def safe_output(
         brake_torque_front=hold,
         brake_torque_rear=hold,
         diff_lock=False,
+        park_brake_release=False,
         status=status,
         hold_brake_active=True,
         safe_state=True,
@@ -137,8 +139,12 @@ class HstController:
 
     # -- the step ------------------------------------------------------------------------------
 
-    def update(self, t: float, op: OperatorCommand, fb: PlantFeedback) -> ControllerOutput:
-        """One control step."""
+    def update(
+        self, t: float, op: OperatorCommand, fb: PlantFeedback, *, operator_lost: bool = False
+    ) -> ControllerOutput:
+        """One control step. ``operator_lost``: the operator input timed out (the caller gives
+        the neutral ``op``): the park brake is applied besides the hold brake; otherwise it is
+        released (normal control)."""
         try:
             validate_feedback(fb)
         except ValueError:
@@ -221,6 +227,7 @@ class HstController:
             brake_torque_front=t_front,
             brake_torque_rear=t_rear,
             diff_lock=bool(op.diff_lock),
+            park_brake_release=not operator_lost,
             status=status,
             direction_change_pending=self.direction.pending,
             hold_brake_active=hold,

@@ -232,13 +232,27 @@ NODE_PASSTHROUGH_KEYS = frozenset({"params_file", "use_sim_time"})
 def _check_value(key: str, value: Any, lo: float, hi: float) -> float:
     """Type and range check of one float parameter; ints are accepted and converted."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"parameter '{key}': expected a number, got {type(value).__name__}")
+        raise ValueError(_not_a_number(key, value, (lo, hi)))
     v = float(value)
     if not math.isfinite(v):
         raise ValueError(f"parameter '{key}': not finite ({v})")
     if not lo <= v <= hi:
         raise ValueError(f"parameter '{key}' = {v} out of range [{lo}, {hi}]")
     return v
+
+
+def _not_a_number(key: str, value: Any, rng: tuple[float, float] | None) -> str:
+    allowed = f" in [{rng[0]}, {rng[1]}]" if rng is not None else ""
+    return f"parameter '{key}': expected a number{allowed}, got {value!r}"
+
+
+def param_ranges() -> dict[str, tuple[float, float]]:
+    """Dotted key -> (lo, hi) of every parameter (node shell and control law)."""
+    out = {f.name: f.metadata["range"] for f in fields(NodeParams)}
+    for group in fields(ControllerParams):
+        for f in fields(getattr(ControllerParams(), group.name)):
+            out[f"{group.name}.{f.name}"] = f.metadata["range"]
+    return out
 
 
 def _check_fields(obj: Any, prefix: str) -> None:
@@ -361,7 +375,7 @@ def params_from_flat(
         group, name = key.split(".", 1)
         raw = flat.get(key, default)
         if isinstance(raw, bool) or not isinstance(raw, int | float):
-            raise ValueError(f"parameter '{key}': expected a number, got {type(raw).__name__}")
+            raise ValueError(_not_a_number(key, raw, param_ranges().get(key)))
         groups.setdefault(group, {})[name] = raw
     kwargs: dict[str, Any] = {}
     for group_field in fields(ControllerParams):
@@ -382,7 +396,7 @@ def node_params_from_flat(flat: Mapping[str, Any], *, allow_missing: bool = True
                 raise ValueError(f"missing parameter '{key}'")
     for key, raw in flat.items():
         if isinstance(raw, bool) or not isinstance(raw, int | float):
-            raise ValueError(f"parameter '{key}': expected a number, got {type(raw).__name__}")
+            raise ValueError(_not_a_number(key, raw, param_ranges().get(key)))
     return NodeParams(**dict(flat))
 
 

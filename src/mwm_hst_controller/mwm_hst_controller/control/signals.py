@@ -89,6 +89,9 @@ class ControllerOutput:
     brake_torque_front: float  # [N m]
     brake_torque_rear: float  # [N m]
     diff_lock: bool
+    # True: hydraulic release pressure on the spring-applied park brake (normal control);
+    # False: the park brake applies (every safe state). Default False: the safe value.
+    park_brake_release: bool = False
     status: ControllerStatusData = field(default_factory=ControllerStatusData)
     # internals (not in the messages; reported in diagnostics)
     direction_change_pending: bool = False
@@ -107,4 +110,5 @@ class ControllerOutput:
             "brake_torque_front": self.brake_torque_front,
             "brake_torque_rear": self.brake_torque_rear,
             "diff_lock": self.diff_lock,
+            "park_brake_release": self.park_brake_release,
         }
