@@ -21,25 +21,38 @@ has arrived too (``lockstep_wait_operator``, default true) - and publishes actua
 stamped t_k; a repeated state (the plant asks again) gets the same command again. No timer runs
 in this mode and the state timeout does not apply: the plant holds the clock.
 
+A machine_state stamped earlier than the last one (the plant was restarted or reset and begins
+again at t = 0) resets the controller and clears the lockstep caches, so that the new run's t_k
+is computed afresh and never answered from the old run's cache (diagnostics ``plant_resets``).
+
 Safety: before the first MachineState and when none arrived for ``state_timeout_s``, the output
-is the safe state (pump solenoids off, D8 off, hold brakes, engine idle) and diagnostics report
-ERROR "plant state stale".  Operator inputs with NaN/inf or out-of-range values are rejected,
-counted (ControllerStatus.rejected_inputs, diagnostics) and the last good input is kept.
+is the safe state (pump solenoids off, D8 off, hold brakes, park brake applied, engine idle) and
+diagnostics report ERROR "plant state stale".  Operator inputs with NaN/inf or out-of-range
+values are rejected, counted (ControllerStatus.rejected_inputs, diagnostics) and the last good
+input is kept.  Until the first good one, and when no good one arrived for ``operator_timeout_s``,
+the operator command is neutral and the park brake is applied besides the hold brake (real-time
+mode; in lockstep each state comes with its operator input).  ``park_brake_release`` is true only
+while the node controls normally.
+
+Overload: messages lost before the callbacks (DDS queue overflow under a flood) are counted per
+subscribed topic from the publication sequence numbers (diagnostics
+``<topic>_received`` / ``<topic>_lost``, WARN for a second after a loss).
 """
 
 from __future__ import annotations
 
 import sys
+import time
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data
 
+from mwm_common.counters import SequenceGaps
+from mwm_common.node_main import check_declared, counting, run_node
 from mwm_hst_controller.control import (
     ControllerOutput,
     HstController,
@@ -143,16 +156,14 @@ class ControllerNode(Node):
         for key, value in declared.items():
             desc = ParameterDescriptor(description=docs[key], dynamic_typing=True)
             self.declare_parameter(key, value, desc)
+        self._keep_float_types(declared)
         self._control_flat: dict[str, Any] = {
             k: self.get_parameter(k).value for k in params_to_flat(base)
         }
         self._node_flat: dict[str, Any] = {
             k: self.get_parameter(k).value for k in node_params_to_flat(base_node)
         }
-        params = params_from_flat(self._control_flat)  # ValueError -> main() reports and exits
-        self._warn_unknown_overrides(
-            set(declared) | {"params_file", "use_sim_time", "lockstep", "lockstep_wait_operator"}
-        )
+        params = params_from_flat(self._control_flat)  # ValueError -> run_node: one line, exit 2
         self.node_params = node_params_from_flat(self._node_flat)
         self._pending: tuple[ControllerParams, NodeParams] | None = None
         self._pending_flat: tuple[dict[str, Any], dict[str, Any]] = ({}, {})
@@ -173,6 +184,11 @@ class ControllerNode(Node):
         self._invalid_state = False
         self._ticks = 0
         self._last_shift_event = ""
+        self._ls_last_key: int | None = None  # lockstep: the latest machine_state stamp [ns]
+        self.plant_resets = 0  # machine time went backwards (plant restarted / reset)
+        self.gaps = {"operator_input": SequenceGaps(), "machine_state": SequenceGaps()}
+        self._lost_reported = 0
+        self._loss_warn_until = -1.0  # wall time until which diagnostics WARN "messages lost"
 
         # 4. ROS interfaces (relative names)
         self._pub_cmd = self.create_publisher(
@@ -183,16 +199,24 @@ class ControllerNode(Node):
         )
         self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", QoSProfile(depth=10))
         reliable = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE)
-        self.create_subscription(
+        self._sub_op = self.create_subscription(
             OperatorInput,
             "operator_input",
-            self._on_operator,
+            counting(
+                self.gaps["operator_input"],
+                self._on_operator,
+                lambda: self._sub_op.get_publisher_count(),
+            ),
             reliable if self.lockstep else QoSProfile(depth=10),
         )
-        self.create_subscription(
+        self._sub_state = self.create_subscription(
             MachineState,
             "machine_state",
-            self._on_state,
+            counting(
+                self.gaps["machine_state"],
+                self._on_state,
+                lambda: self._sub_state.get_publisher_count(),
+            ),
             reliable if self.lockstep else qos_profile_sensor_data,
         )
         if self.lockstep:
@@ -204,6 +228,7 @@ class ControllerNode(Node):
             1.0 / self.node_params.status_rate_hz, self._publish_status
         )
 
+        check_declared(self)  # a misspelt parameter: refused before "ready"
         lines = [f"  params_file: {path}"]
         lines += [f"  {k}: {v}" for k, v in sorted(self._node_flat.items())]
         lines += [f"  {k}: {v}" for k, v in sorted(self._control_flat.items())]
@@ -226,16 +251,18 @@ class ControllerNode(Node):
                 last = e
         raise ValueError(f"{path}: {last}")
 
-    def _warn_unknown_overrides(self, known: set[str]) -> None:
-        """A typo in a --params-file / -p key would be ignored silently by rclpy: say so."""
-        overrides = getattr(self, "_parameter_overrides", {})
-        unknown = sorted(
-            k for k in overrides if k not in known and not k.startswith("qos_overrides.")
-        )
-        if unknown:
-            self.get_logger().warning(
-                "parameter overrides that this node does not have (ignored): " + ", ".join(unknown)
-            )
+    def _keep_float_types(self, declared: dict[str, Any]) -> None:
+        """An integer given for a float parameter (``-p rate_hz:=100``) is accepted (dynamic
+        typing) and stored back as a float, so the parameter keeps its declared type."""
+        fix = [
+            Parameter(k, Parameter.Type.DOUBLE, float(v))
+            for k, d in declared.items()
+            if isinstance(d, float)
+            and isinstance(v := self.get_parameter(k).value, int)
+            and not isinstance(v, bool)
+        ]
+        if fix:
+            self.set_parameters(fix)
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
         control = dict(self._control_flat)
@@ -307,12 +334,29 @@ class ControllerNode(Node):
         self._state_t = self._now()
         if self.lockstep:
             key = _stamp_ns(msg)
+            if self._ls_last_key is not None and key < self._ls_last_key:
+                self._follow_plant_reset(self._ls_last_key, key)
+            self._ls_last_key = key
             done = self._ls_done.get(key)
             if done is not None:  # the plant asks again: same answer
                 self._pub_cmd.publish(done)
                 return
             self._ls_states[key] = msg
             self._lockstep_try(key)
+
+    def _follow_plant_reset(self, last: int, key: int) -> None:
+        """Machine time went backwards: a new plant (restart, reset) begins again. Start afresh,
+        so that no t_k of the new run is answered from the old run's cache."""
+        self.plant_resets += 1
+        self._ls_states.clear()
+        self._ls_done.clear()
+        for k in [k for k in self._ls_ops if k > key]:  # the old run's; op(t_k) may be early
+            del self._ls_ops[k]
+        self.controller.reset()
+        self.get_logger().warning(
+            f"machine time went backwards from {last * 1e-9:.3f} s to {key * 1e-9:.3f} s "
+            "(plant restarted or reset): controller reset, lockstep caches cleared"
+        )
 
     def _lockstep_try(self, key: int) -> None:
         state = self._ls_states.get(key)
@@ -372,7 +416,9 @@ class ControllerNode(Node):
         else:
             try:
                 fb = feedback_from_msg(self._state)
-                out = self.controller.update(t, self._op, fb)
+                # nobody in the cab (no good input yet, or it timed out): park brake applied
+                lost = self._op_stale or not self._op_received
+                out = self.controller.update(t, self._op, fb, operator_lost=lost)
                 self._invalid_state = out.safe_state
             except Exception as e:  # noqa: BLE001 - never crash the control loop
                 self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
@@ -399,6 +445,7 @@ class ControllerNode(Node):
         msg.brake_torque_front = out.brake_torque_front
         msg.brake_torque_rear = out.brake_torque_rear
         msg.diff_lock = bool(out.diff_lock)
+        msg.park_brake_release = bool(out.park_brake_release)
         return msg
 
     # -- status and diagnostics ----------------------------------------------------------------
@@ -429,6 +476,11 @@ class ControllerNode(Node):
         diag = DiagnosticStatus()
         diag.name = f"{self.get_fully_qualified_name()}: HST controller"
         diag.hardware_id = "mwm_hst_controller"
+        lost = sum(g.lost for g in self.gaps.values())
+        wall = time.monotonic()
+        if lost > self._lost_reported:
+            self._lost_reported = lost
+            self._loss_warn_until = wall + 1.0
         if self._stale:
             diag.level = DiagnosticStatus.ERROR
             diag.message = "plant state stale" + (
@@ -439,7 +491,15 @@ class ControllerNode(Node):
             diag.message = "plant state invalid (NaN/inf): safe output"
         elif self._op_stale:
             diag.level = DiagnosticStatus.WARN
-            diag.message = "operator input timeout: neutral, hold brake"
+            diag.message = "operator input timeout: neutral, hold brake, park brake"
+        elif not self._op_received and not self.lockstep:
+            diag.level = DiagnosticStatus.WARN
+            diag.message = "no operator input yet: neutral, hold brake, park brake"
+        elif wall < self._loss_warn_until:
+            diag.level = DiagnosticStatus.WARN
+            diag.message = "messages lost before the callbacks (overload): " + ", ".join(
+                f"{topic} {g.lost}" for topic, g in self.gaps.items() if g.lost
+            )
         elif s.supply_limited:
             diag.level = DiagnosticStatus.WARN
             diag.message = "supply limited: a solenoid current cannot be reached"
@@ -462,6 +522,7 @@ class ControllerNode(Node):
             "brake_torque_front_Nm": f"{out.brake_torque_front:.0f}",
             "brake_torque_rear_Nm": f"{out.brake_torque_rear:.0f}",
             "hold_brake_active": str(out.hold_brake_active),
+            "park_brake_release": str(out.park_brake_release),
             "direction_change_pending": str(out.direction_change_pending),
             "supply_limited": str(s.supply_limited),
             "plant_state_stale": str(self._stale),
@@ -471,7 +532,11 @@ class ControllerNode(Node):
             "operator_input_timeout": str(self._op_stale),
             "last_shift_event": self._last_shift_event,
             "control_ticks": str(self._ticks),
+            "plant_resets": str(self.plant_resets),
         }
+        for topic, g in self.gaps.items():
+            values[f"{topic}_received"] = str(g.received)
+            values[f"{topic}_lost"] = str(g.lost)
         diag.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         arr = DiagnosticArray()
         arr.header.stamp = stamp
@@ -480,22 +545,8 @@ class ControllerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point ``controller_node``."""
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except (ValueError, OSError) as e:
-        print(f"controller_node: invalid parameters: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Entry point ``controller_node``: a bad parameter is one line on stderr, exit code 2."""
+    return run_node(NODE_NAME, ControllerNode, args)
 
 
 if __name__ == "__main__":
