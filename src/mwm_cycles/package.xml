@@ -10,6 +10,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>mwm_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>mwm_common</exec_depend>
   <exec_depend>mwm_plant</exec_depend>
   <exec_depend>mwm_hst_controller</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

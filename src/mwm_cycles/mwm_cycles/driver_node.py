@@ -5,6 +5,7 @@ Topics (relative names: ``--ros-args -r __ns:=/machine2`` drives a second machin
   subscribes machine_state     mwm_interfaces/MachineState (reliable)
   publishes  work_environment  mwm_interfaces/WorkEnvironment (reliable)
              operator_input    mwm_interfaces/OperatorInput (reliable)
+             diagnostics       diagnostic_msgs/DiagnosticArray (1 Hz wall clock)
 
 Parameters:
   scenario       name of a shipped scenario or a path (default mode_b)
@@ -14,6 +15,8 @@ Parameters:
   rate_hz        publication rate in real-time mode (default 100)
   summary_file   when set, the run's summary JSON is written there at the end
   final_hold_s   how long the final neutral + brake input is given at the end (default 0.5)
+  stall_timeout_s  wall time without a new machine time, after the first state, that aborts
+                 the run (default 30; 0 = wait for ever)
 
 Lockstep: for every machine_state stamped t_k the node publishes work_environment stamped t_k
 first, then operator_input stamped t_k, both computed from that state only. A state with the
@@ -23,8 +26,19 @@ messages go out at ``rate_hz`` from the latest step.
 
 At the end of the scenario the node gives the final input (neutral, lever released, brake pedal
 down) for ``final_hold_s`` (machine time), writes the summary, logs it and exits: code 0 when
-the cycle was completed, 1 when it failed (engine stall, time limit), 2 on a bad parameter or
-scenario file.
+the cycle was completed, 1 when it failed (engine stall, time limit) or was aborted, 2 on a bad
+parameter or scenario file (one line on stderr naming the parameter), 130 when interrupted
+before the end.
+
+Aborted runs (one line ``driver_node: run aborted: ...`` on stderr, exit 1, no summary): a
+machine_state older than the last one (machine time went backwards: the plant was restarted or
+reset, its new run begins at t = 0, and the cycle so far cannot continue on it), or no new
+machine time for ``stall_timeout_s`` of wall time (the plant is gone).
+
+Diagnostics (``<node>: scenario driver``, every second of wall time): scenario, drive mode,
+status, machine time, states stepped, and per subscribed topic the messages received and lost
+before the callback (publication sequence gaps: a DDS queue overflowed); WARN for a second after
+a loss, ERROR when the run was aborted.
 """
 
 from __future__ import annotations
@@ -37,10 +51,16 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
+from mwm_common.counters import SequenceGaps
+from mwm_common.errors import UserError, check_number
+from mwm_common.node_main import check_declared, counting, run_node
 from mwm_cycles.cycles.metrics import summarize
 from mwm_cycles.cycles.operator import (
     DriverStep,
@@ -49,10 +69,27 @@ from mwm_cycles.cycles.operator import (
     ScenarioDriver,
 )
 from mwm_cycles.cycles.runner import Recorder, stamp_seconds
-from mwm_cycles.cycles.scenario import ScenarioError, load_scenario, parse_set
+from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
 from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
 
 NODE_NAME = "driver_node"
+DRIVE_MODES = ("normal", "optimal")
+
+# name: (default, description, numeric range or None)
+PARAMS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
+    "scenario": ("mode_b", "name of a shipped scenario or a path to a scenario file", None),
+    "drive_mode": ("", "normal | optimal; '' = the scenario's own", None),
+    "scenario_set": ("", 'scenario parameters, "rpm=1800,other=2"', None),
+    "lockstep": (False, "deterministic sim-time lockstep with plant_node", None),
+    "rate_hz": (100.0, "[Hz] publication rate in real-time mode", (1.0, 1000.0)),
+    "summary_file": ("", "write the run's summary JSON there at the end ('' = no file)", None),
+    "final_hold_s": (0.5, "[s] machine time of the final neutral + brake input", (0.0, 60.0)),
+    "stall_timeout_s": (
+        30.0,
+        "[s] wall time without a new machine time that aborts the run (0 = never)",
+        (0.0, 3600.0),
+    ),
+}
 
 
 def msg_to_dict(msg: Any) -> dict[str, Any]:
@@ -96,29 +133,44 @@ def fill_environment(msg: WorkEnvironment, env: EnvironmentData) -> WorkEnvironm
     return msg
 
 
+def load_driver_scenario(name: str, drive_mode: str, scenario_set: str) -> Scenario:
+    """The scenario of the parameters; UserError naming the parameter otherwise."""
+    if drive_mode not in ("", *DRIVE_MODES):
+        raise UserError(
+            f"drive_mode: {drive_mode!r} is not allowed (allowed: normal, optimal, "
+            "or '' for the scenario's own)"
+        )
+    try:
+        sets = parse_set([s for s in scenario_set.split(",") if s.strip()]) or None
+    except ValueError as exc:
+        raise UserError(f"scenario_set: {exc}") from None
+    try:
+        scenario = load_scenario(name, sets)
+    except (ScenarioError, OSError, ValueError) as exc:
+        raise UserError(f"scenario: {exc}") from None
+    return scenario.with_drive_mode(drive_mode or None)
+
+
 class DriverNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        self.declare_parameter("scenario", "mode_b")
-        self.declare_parameter("drive_mode", "")
-        self.declare_parameter("scenario_set", "")
-        self.declare_parameter("lockstep", False)
-        self.declare_parameter("rate_hz", 100.0)
-        self.declare_parameter("summary_file", "")
-        self.declare_parameter("final_hold_s", 0.5)
-        g = self.get_parameter
-        name = str(g("scenario").value)
-        mode = str(g("drive_mode").value) or None
-        sets = [s for s in str(g("scenario_set").value).split(",") if s.strip()]
-        self.scenario = load_scenario(name, parse_set(sets) if sets else None).with_drive_mode(mode)
-        self.lockstep = bool(g("lockstep").value)
-        self.rate_hz = float(g("rate_hz").value)
-        if not 1.0 <= self.rate_hz <= 1000.0:
-            raise ValueError(f"rate_hz = {self.rate_hz} out of range [1, 1000]")
-        self.summary_file = str(g("summary_file").value)
-        self.final_hold_s = float(g("final_hold_s").value)
-        if not 0.0 <= self.final_hold_s <= 60.0:
-            raise ValueError(f"final_hold_s = {self.final_hold_s} out of range [0, 60]")
+        values: dict[str, Any] = {}
+        for key, (default, doc, rng) in PARAMS.items():
+            desc = ParameterDescriptor(description=doc, dynamic_typing=rng is not None)
+            value = self.declare_parameter(key, default, desc).value
+            if rng is not None:  # a number: an integer is accepted and stored as a float
+                value = check_number(key, value, *rng)
+                if not isinstance(self.get_parameter(key).value, float):
+                    self.set_parameters([Parameter(key, Parameter.Type.DOUBLE, value)])
+            values[key] = value
+        self.scenario = load_driver_scenario(
+            str(values["scenario"]), str(values["drive_mode"]), str(values["scenario_set"])
+        )
+        self.lockstep = bool(values["lockstep"])
+        self.rate_hz = float(values["rate_hz"])
+        self.summary_file = str(values["summary_file"])
+        self.final_hold_s = float(values["final_hold_s"])
+        self.stall_timeout_s = float(values["stall_timeout_s"])
 
         self.driver = ScenarioDriver(
             self.scenario, dt=1.0 / self.rate_hz if not self.lockstep else 0.01
@@ -134,15 +186,28 @@ class DriverNode(Node):
         self.finished = False
         self.exit_code = 0
         self.states = 0
+        self.repeats = 0  # states with the stamp of the last one (the plant asked again)
+        self.abort_reason = ""
+        self.gaps = SequenceGaps()
+        self._last_progress = time.monotonic()  # wall time of the last new machine time
+        self._lost_reported = 0
+        self._loss_warn_until = -1.0
 
         qos = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE)
         self.pub_env = self.create_publisher(WorkEnvironment, "work_environment", qos)
         self.pub_op = self.create_publisher(OperatorInput, "operator_input", qos)
-        self.sub = self.create_subscription(MachineState, "machine_state", self._on_state, qos)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.sub = self.create_subscription(
+            MachineState,
+            "machine_state",
+            counting(self.gaps, self._on_state, lambda: self.sub.get_publisher_count()),
+            qos,
+        )
         self.msg_env = WorkEnvironment()
         self.msg_op = OperatorInput()
         if not self.lockstep:
             self.create_timer(1.0 / self.rate_hz, self._publish_latest)
+        check_declared(self)  # a misspelt parameter: refused before "ready"
         self.get_logger().info(
             f"driver_node ready: scenario {self.scenario.name} ({self.scenario.drive_mode} mode, "
             f"{len(self.scenario.segments)} segments), "
@@ -161,13 +226,18 @@ class DriverNode(Node):
             t = float(msg.sim_time)
             key = round(t * 1e9)
         if key == self.last_key:
+            self.repeats += 1
             if self.lockstep:
                 self._publish(msg.header.stamp)  # the plant asks again: same answer
             return
         if self.last_key is not None and key < self.last_key:
-            self.get_logger().warning("machine time went backwards (plant reset?): ignored")
+            self.abort(
+                f"machine time went backwards from {self.last_key * 1e-9:.3f} s to "
+                f"{key * 1e-9:.3f} s (plant restarted or reset); the cycle cannot continue"
+            )
             return
         self.last_key = key
+        self._last_progress = time.monotonic()
         self.states += 1
         st = state_from_msg(msg)
         if self.first is None:
@@ -214,7 +284,66 @@ class DriverNode(Node):
             if time.monotonic() - self._wall_done >= self.final_hold_s:
                 self._finish()
 
+    # -- watchdog and diagnostics ---------------------------------------------------------------
+
+    def check_stall(self) -> None:
+        """Abort when no new machine time came for ``stall_timeout_s`` of wall time."""
+        if self.finished or self.last_key is None or self.stall_timeout_s <= 0.0:
+            return
+        idle = time.monotonic() - self._last_progress
+        if idle > self.stall_timeout_s:
+            self.abort(
+                f"no new machine_state for {idle:.1f} s of wall time (stall_timeout_s "
+                f"{self.stall_timeout_s:g}) after t = {self.last_key * 1e-9:.3f} s: "
+                "is the plant gone?"
+            )
+
+    def publish_diagnostics(self) -> None:
+        wall = time.monotonic()
+        if self.gaps.lost > self._lost_reported:
+            self._lost_reported = self.gaps.lost
+            self._loss_warn_until = wall + 1.0
+        diag = DiagnosticStatus()
+        diag.name = f"{self.get_fully_qualified_name()}: scenario driver"
+        diag.hardware_id = "mwm_cycles"
+        if self.abort_reason:
+            diag.level = DiagnosticStatus.ERROR
+            diag.message = "run aborted: " + self.abort_reason
+        elif wall < self._loss_warn_until:
+            diag.level = DiagnosticStatus.WARN
+            diag.message = (
+                f"messages lost before the callback (overload): machine_state {self.gaps.lost}"
+            )
+        else:
+            diag.level = DiagnosticStatus.OK
+            diag.message = "ok"
+        values = {
+            "scenario": self.scenario.name,
+            "drive_mode": self.scenario.drive_mode,
+            "status": self.driver.status,
+            "machine_time_s": "" if self.last_key is None else f"{self.last_key * 1e-9:.3f}",
+            "states": str(self.states),
+            "repeated_states": str(self.repeats),
+            "machine_state_received": str(self.gaps.received),
+            "machine_state_lost": str(self.gaps.lost),
+            "finished": str(self.finished),
+        }
+        diag.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [diag]
+        self.pub_diag.publish(arr)
+
     # -- the end --------------------------------------------------------------------------------
+
+    def abort(self, reason: str) -> None:
+        """End the run without a summary: one line on stderr, exit code 1."""
+        if self.finished:
+            return
+        self.finished = True
+        self.abort_reason = reason
+        self.exit_code = 1
+        print(f"{NODE_NAME}: run aborted: {reason}", file=sys.stderr, flush=True)
 
     def summary(self) -> dict[str, Any]:
         assert self.first is not None and self.end_state is not None
@@ -257,31 +386,32 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
-def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node: DriverNode | None = None
-    code = 0
+def spin(node: Node) -> None:
+    """Spin until the run is over; ``SystemExit`` with the run's exit code (130: interrupted)."""
+    assert isinstance(node, DriverNode)
+    next_diag = time.monotonic()
     try:
-        node = DriverNode()
         while rclpy.ok() and not node.finished:
             rclpy.spin_once(node, timeout_sec=0.1)
-        if node.finished:
-            # let the last messages go out before the node goes away
-            end = time.monotonic() + 0.2
-            while time.monotonic() < end:
-                rclpy.spin_once(node, timeout_sec=0.05)
-            code = node.exit_code
+            node.check_stall()
+            if time.monotonic() >= next_diag:
+                node.publish_diagnostics()
+                next_diag += 1.0
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = 130 if node is None or not node.finished else node.exit_code
-    except (ScenarioError, FileNotFoundError, ValueError) as exc:
-        print(f"driver_node: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return code
+        pass
+    if not node.finished:
+        raise SystemExit(130)
+    node.publish_diagnostics()
+    # let the last messages go out before the node goes away
+    end = time.monotonic() + 0.2
+    while rclpy.ok() and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    raise SystemExit(node.exit_code)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point ``driver_node``: a bad parameter or scenario is one line, exit code 2."""
+    return run_node(NODE_NAME, DriverNode, args, spin=spin)
 
 
 if __name__ == "__main__":
