@@ -7,7 +7,8 @@ parameter come from mwm_bringup.graph, the same description `mwm-graph` starts a
 Arguments: namespace, scenario ('' = no driver), drive_mode (normal | optimal | '' = scenario's),
 lockstep (true: deterministic sim time; false: real time), controller (node | can),
 plant_params, controller_params, can_params (parameter files), record (rosbag2 folder, '' = off),
-summary_file. With a scenario, the launch shuts down when the driver exits.
+summary_file. With a scenario, the launch shuts down when the driver exits; it also shuts down
+when any other node exits (a crash or a bad parameter ends the run instead of leaving it hanging).
 """
 
 from launch import LaunchDescription
@@ -58,15 +59,17 @@ def _nodes(context, *_args, **_kwargs):
             output="screen",
         )
         actions.append(node)
-        if spec.name == "driver_node":
-            actions.append(
-                RegisterEventHandler(
-                    OnProcessExit(
-                        target_action=node,
-                        on_exit=[EmitEvent(event=Shutdown(reason="scenario done"))],
-                    )
+        # the driver's exit ends the run; any other node's exit (a crash, a bad parameter) too,
+        # as in mwm-graph: a graph without its plant or controller must not run on silently
+        reason = "scenario done" if spec.name == "driver_node" else f"{spec.name} exited"
+        actions.append(
+            RegisterEventHandler(
+                OnProcessExit(
+                    target_action=node,
+                    on_exit=[EmitEvent(event=Shutdown(reason=reason))],
                 )
             )
+        )
     return actions
 
 

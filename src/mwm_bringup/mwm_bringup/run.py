@@ -9,6 +9,10 @@ The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.l
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
 (SIGINT, then SIGTERM, then SIGKILL) and, with ``--analyze``, prints the analysis of the
 recording. Without a scenario it runs until Ctrl-C or ``--duration``.
+
+A failing node fails the run loudly: when any node other than the driver exits (crash, kill,
+bad parameter) or the driver exits non-zero (cycle failed or aborted, e.g. the plant restarted),
+its last output lines go to stderr and the exit code is non-zero (the driver's, else 1).
 """
 
 from __future__ import annotations
@@ -55,7 +59,24 @@ class Proc:
         )
         self.ready = threading.Event()
         self.lines: list[str] = []
-        threading.Thread(target=self._pump, daemon=True).start()
+        self._reader = threading.Thread(target=self._pump, daemon=True)
+        self._reader.start()
+
+    def tail(self, n: int = 20) -> str:
+        """The last ``n`` output lines (after the process ended: all it wrote)."""
+        if self.popen.poll() is not None:
+            self._reader.join(timeout=2.0)
+        return "".join(self.lines[-n:])
+
+    def report_exit(self) -> None:
+        """'<node> exited with N' and the node's last output lines, on stderr."""
+        print(
+            f"mwm-graph: {self.spec.name} exited with {self.popen.returncode}; "
+            f"its last output:\n{self.tail()}",
+            file=sys.stderr,
+            end="",
+            flush=True,
+        )
 
     def _pump(self) -> None:
         assert self.popen.stdout is not None
@@ -101,7 +122,11 @@ def run_graph(
         # subscribers in lockstep mode anyway
         order = sorted(specs, key=lambda s: {"recorder_node": 0, "plant_node": 1}.get(s.name, 2))
         for spec in order:
-            procs.append(Proc(spec, cfg.namespace, log_dir))
+            try:
+                procs.append(Proc(spec, cfg.namespace, log_dir))
+            except FileNotFoundError as exc:
+                print(f"mwm-graph: {exc}", file=sys.stderr)
+                return 2
             if not quiet:
                 print(
                     f"mwm-graph: started {spec.package}/{spec.executable} as "
@@ -113,13 +138,11 @@ def run_graph(
             time.sleep(0.2)
             for p in procs:
                 if p is not driver and p.popen.poll() is not None:
-                    tail = "".join(p.lines[-20:])
-                    print(
-                        f"mwm-graph: {p.spec.name} exited with {p.popen.returncode}\n{tail}",
-                        file=sys.stderr,
-                    )
+                    p.report_exit()
                     return 1
             if driver is not None and driver.popen.poll() is not None:
+                if driver.popen.returncode != 0:
+                    driver.report_exit()
                 if not quiet:
                     print(
                         f"mwm-graph: scenario done after {time.monotonic() - t0:.1f} s wall "
