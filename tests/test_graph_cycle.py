@@ -72,3 +72,36 @@ def test_mode_b_live_recorded_equals_offline(
         ):
             last = decoded
         assert last is not None and last.sim_time == pytest.approx(t[-1])
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize(
+    ("change", "node", "code", "line"),
+    [
+        ({"scenario": "no_such_scenario"}, "driver_node", 2, "driver_node: scenario: no scenario"),
+        (
+            {"plant_params": "/nonexistent/plant.yaml"},
+            "plant_node",
+            1,
+            "/nonexistent/plant.yaml",
+        ),
+    ],
+)
+def test_failing_node_fails_the_run_loudly(
+    ros_env: dict[str, str],
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    change: dict[str, str],
+    node: str,
+    code: int,
+    line: str,
+) -> None:
+    """A node of the graph that fails ends `mwm-graph` with a non-zero code and the node's last
+    output lines on stderr (the driver's own code when it is the driver)."""
+    for k, v in ros_env.items():
+        monkeypatch.setenv(k, v)
+    cfg = GraphConfig(namespace="/fail", **change)  # type: ignore[arg-type]
+    assert run_graph(cfg, timeout=60, quiet=True) == code
+    err = capsys.readouterr().err
+    assert f"mwm-graph: {node} exited with " in err
+    assert line in err.split(f"{node} exited with ", 1)[1]
