@@ -9,7 +9,7 @@ controller_node:
     rate_hz: 100.0  # [Hz] control / ActuatorCommand rate
     state_timeout_s: 0.2  # [s] no MachineState for this long -> safe output, diagnostics ERROR
     status_rate_hz: 10.0  # [Hz] rate of controller_status and diagnostics (1..10)
-    operator_timeout_s: 1.0  # [s] no OperatorInput for this long -> neutral, hold brake (0 = never)
+    operator_timeout_s: 1.0  # [s] no OperatorInput for this long -> neutral, hold brake, park brake (0 = never)
     # --- Engine speed demand n_DE = n_idl + (n_max - n_idl) * lever (thesis eq. 4.6) ---
     engine:
       n_idl_rpm: 850.0  # [1/min] idle speed n_idl (Table A.1: 850)

@@ -7,7 +7,8 @@ through the ROS graph gives the same result):
 2. the scenario driver computes the operator input and the work environment from that state;
 3. ``plant.set_environment(env)``;
 4. ``controller.update(t_k, operator input, feedback(state))``;
-5. ``plant.set_command(...)``, ``plant.advance(0.01)``.
+5. ``plant.set_command(...)`` with every field of the controller's command (the park brake
+   release too, as plant_node applies each ActuatorCommand), ``plant.advance(0.01)``.
 
 The run ends when the scenario is done (completed, or failed: engine stalled / time limit). The
 recorded time series has one row per tick: ``t`` (since the scenario start), every

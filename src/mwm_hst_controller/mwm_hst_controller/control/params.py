@@ -213,7 +213,10 @@ class NodeParams:
         10.0, 1.0, 10.0, "[Hz] rate of controller_status and diagnostics (1..10)"
     )
     operator_timeout_s: float = _f(
-        1.0, 0.0, 60.0, "[s] no OperatorInput for this long -> neutral, hold brake (0 = never)"
+        1.0,
+        0.0,
+        60.0,
+        "[s] no OperatorInput for this long -> neutral, hold brake, park brake (0 = never)",
     )
 
     def __post_init__(self) -> None:
