@@ -10,6 +10,7 @@ machine after 2 s equals the offline library bit for bit.
 
 from __future__ import annotations
 
+import re
 import signal
 from typing import Any
 
@@ -69,15 +70,17 @@ def test_plant_restart_ends_driver_and_controller_follows(
         probe.spin_for(0.3)
         t_old = max(s.sim_time for s in probe.states)
         assert KILL_AT <= t_old < TICKS * 0.01 - 0.1  # the old cache lies inside the new run
-        assert driver.running  # the driver waits for the plant
+        assert driver.running, driver.output  # the driver waits for the plant
 
         # the new plant: starts at t = 0; the probe (not the driver) gives its operator input
         spawn_node(procs, workspace, "mwm_plant", "plant_node", ns, plant_args)
         code = driver.wait(timeout=30)
-        assert code == 1
+        assert code == 1, driver.output
         aborted = [ln for ln in driver.lines if "run aborted" in ln]
-        assert len(aborted) == 1 and "machine time went backwards" in aborted[0]
-        assert f"from {t_old:.3f} s to 0.000 s" in aborted[0]
+        assert len(aborted) == 1 and "machine time went backwards" in aborted[0], driver.output
+        m = re.search(r"from (\d+\.\d+) s to 0\.000 s", aborted[0])
+        assert m is not None, aborted[0]
+        assert t_old - 0.05 <= float(m.group(1)) <= t_old  # its last state before the kill
 
         sent: dict[int, OperatorInput] = {}
         seen: list[Any] = []
@@ -102,7 +105,7 @@ def test_plant_restart_ends_driver_and_controller_follows(
         live = {key_of(s): s for s in probe.states[n_old:]}
         probe.wait_for(lambda: bool(probe.last_diag("HST controller")), timeout=10)
         resets = int(probe.last_diag("HST controller")["plant_resets"])
-    assert ctl.running
+    assert ctl.running, ctl.output
 
     pl = Plant()
     c = HstController()
