@@ -91,12 +91,14 @@ def test_safe_before_first_machine_state(phases: dict[str, Any]) -> None:
     assert cmd["engine_speed_request"] == pytest.approx(850.0 * RPM)
     assert ph["diag"]["level"] == 2 and "plant state stale" in ph["diag"]["message"]
     assert ph["status"]["plant_state_stale"] is True
+    assert cmd["park_brake_release"] is False  # the spring applies the park brake
 
 
 @pytest.mark.ros_graph
 def test_currents_match_library(phases: dict[str, Any]) -> None:
     cmd = phases["drive"]["cmd"]
     assert_cmd_matches(cmd, library_output(1600.0))
+    assert cmd["park_brake_release"] is True  # controlling: the park brake released
     assert cmd["pump_current_a"] == pytest.approx(0.820)
     assert cmd["motor_current"] == pytest.approx(0.320)
     cmd2 = phases["drive2000"]["cmd"]
@@ -142,7 +144,23 @@ def test_stale_plant_state_gives_safe_output(phases: dict[str, Any]) -> None:
     assert ph["safe_after"] >= STATE_TIMEOUT - 0.05  # not before the timeout either
     cmd = ph["cmd"]
     assert cmd["brake_torque_front"] == 3000.0
+    assert cmd["park_brake_release"] is False
     assert ph["diag"]["level"] == 2 and ph["diag"]["message"] == "plant state stale"
+
+
+@pytest.mark.ros_graph
+def test_operator_timeout_neutral_hold_and_park_brake(phases: dict[str, Any]) -> None:
+    lost = phases["op_lost"]
+    cmd = lost["cmd"]
+    assert cmd["park_brake_release"] is False
+    assert cmd["pump_current_a"] == 0.0 and cmd["pump_current_b"] == 0.0
+    assert cmd["brake_torque_front"] == 3000.0 and cmd["brake_torque_rear"] == 3000.0
+    assert lost["diag"]["level"] == 1
+    assert lost["diag"]["message"] == "operator input timeout: neutral, hold brake, park brake"
+    assert lost["diag"]["values"]["park_brake_release"] == "False"
+    back = phases["op_back"]
+    assert back["cmd"]["park_brake_release"] is True
+    assert back["diag"]["values"]["operator_input_timeout"] == "False"
 
 
 @pytest.mark.ros_graph

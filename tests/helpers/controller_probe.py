@@ -13,6 +13,8 @@ Phases:
   param_bad  set brake.inching_end = 2.0 (must be rejected)
   param_ok   set normal.n_ps_rpm = 1500 (an integer: accepted), outputs follow
   stale      MachineState stops: time until the outputs are safe
+  op_lost    MachineState again (standing), no OperatorInput for 1.5 s (operator timeout)
+  op_back    OperatorInput again
 """
 
 from __future__ import annotations
@@ -110,6 +112,7 @@ def cmd_dict(msg: ActuatorCommand | None) -> dict[str, Any] | None:
         "brake_torque_front": msg.brake_torque_front,
         "brake_torque_rear": msg.brake_torque_rear,
         "diff_lock": bool(msg.diff_lock),
+        "park_brake_release": bool(msg.park_brake_release),
     }
 
 
@@ -235,6 +238,11 @@ def main() -> int:
             t_safe = t
             break
     report("stale", probe, safe_after=None if t_safe is None else t_safe - t_stop)
+
+    probe.spin_for(1.5, make_state(850.0, 0.0, 1), None)  # the cab goes silent (timeout 1 s)
+    report("op_lost", probe)
+    probe.spin_for(0.5, make_state(850.0, 0.0, 1), op)
+    report("op_back", probe)
 
     print("DONE", flush=True)
     probe.destroy_node()
