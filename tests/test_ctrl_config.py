@@ -27,6 +27,8 @@ CASES = [
     (CTL, ["-p", "operator_timeout_s:=-1.0"], ["'operator_timeout_s'", "[0.0, 60.0]"]),
     (CTL, ["-p", "lockstp:=true"], ["unknown parameter 'lockstp'", "did you mean 'lockstep'"]),
     (CTL, ["--params-file", "{yaml}"], ["params file", "line 3"]),
+    (CTL, ["-p", "params_file:={yaml}"], ["params_file", "bad.yaml", "not valid YAML", "line 3"]),
+    (CTL, ["-p", "params_file:=/nonexistent/c.yaml"], ["params_file", "No such file"]),
     (DRV, ["-p", "rate_hz:=0.0"], ["rate_hz", "0.0", "[1, 1000]"]),
     (DRV, ["-p", "rate_hz:=fast"], ["rate_hz", "'fast'", "[1, 1000]"]),
     (DRV, ["-p", "stall_timeout_s:=-1.0"], ["stall_timeout_s", "-1.0", "[0, 3600]"]),
@@ -37,6 +39,7 @@ CASES = [
     (DRV, ["-p", "scenario:=mode_a", "-p", "scenario_set:=rpmx=3"], ["scenario", "'rpmx'", "rpm"]),
     (DRV, ["-p", "scenaro:=mode_a"], ["unknown parameter 'scenaro'", "did you mean 'scenario'"]),
     (DRV, ["--params-file", "{yaml}"], ["params file", "line 3"]),
+    (DRV, ["-p", "summary_file:=/proc/no/summary.json"], ["summary_file", "/proc/no"]),
 ]
 
 

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -169,6 +170,14 @@ class DriverNode(Node):
         self.lockstep = bool(values["lockstep"])
         self.rate_hz = float(values["rate_hz"])
         self.summary_file = str(values["summary_file"])
+        if self.summary_file:  # found out now, not after the whole cycle
+            folder = Path(self.summary_file).parent
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise UserError(f"summary_file: cannot create {folder}: {exc.strerror}") from None
+            if not os.access(folder, os.W_OK) or Path(self.summary_file).is_dir():
+                raise UserError(f"summary_file: {self.summary_file} cannot be written")
         self.final_hold_s = float(values["final_hold_s"])
         self.stall_timeout_s = float(values["stall_timeout_s"])
 
@@ -364,16 +373,25 @@ class DriverNode(Node):
         self.finished = True
         s = self.summary()
         text = json.dumps(_clean(s), indent=2)
+        written = False
         if self.summary_file:
-            path = Path(self.summary_file)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text + "\n", encoding="utf-8")
+            try:
+                path = Path(self.summary_file)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(text + "\n", encoding="utf-8")
+                written = True
+            except OSError as exc:
+                print(
+                    f"{NODE_NAME}: summary_file: cannot write {self.summary_file}: {exc.strerror}",
+                    file=sys.stderr,
+                    flush=True,
+                )
         self.get_logger().info(
             f"summary: fuel {s['fuel_l']:.4f} l, time {s['cycle_time_s']:.2f} s, "
             f"distance {s['distance_m']:.2f} m, status {s['status']}"
-            + (f" (written to {self.summary_file})" if self.summary_file else "")
+            + (f" (written to {self.summary_file})" if written else "")
         )
-        self.exit_code = 0 if s["completed"] else 1
+        self.exit_code = 0 if s["completed"] and written == bool(self.summary_file) else 1
 
 
 def _clean(obj: Any) -> Any:

@@ -247,9 +247,9 @@ class ControllerNode(Node):
                 return load_params_file(path, name, allow_missing=True)
             except ValueError as e:
                 if "section" not in str(e):
-                    raise ValueError(f"{path}: {e}") from e
+                    raise ValueError(f"params_file {path}: {e}") from e
                 last = e
-        raise ValueError(f"{path}: {last}")
+        raise ValueError(f"params_file {path}: {last}")
 
     def _keep_float_types(self, declared: dict[str, Any]) -> None:
         """An integer given for a float parameter (``-p rate_hz:=100``) is accepted (dynamic

@@ -443,7 +443,16 @@ def load_params_yaml(
     """Parse a ROS 2 params YAML text (``node: {ros__parameters: {...}}``)."""
     import yaml  # local import: only the loader needs PyYAML
 
-    doc = yaml.safe_load(text)
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "syntax error"
+        context, cmark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+        if context and cmark is not None:  # e.g. "while parsing a flow sequence" from line 3
+            problem += f" ({context} from line {cmark.line + 1})"
+        raise ValueError(f"not valid YAML{where}: {problem}") from None
     if not isinstance(doc, Mapping):
         raise ValueError("parameter file is not a YAML mapping")
     flat = flatten(_find_node_section(doc, node_name))
@@ -457,10 +466,14 @@ def load_params_yaml(
 def load_params_file(
     path: str | Path, node_name: str = "controller_node", *, allow_missing: bool = False
 ) -> tuple[ControllerParams, NodeParams]:
-    """Read and validate ``config/controller.yaml`` (or any file in that layout)."""
-    return load_params_yaml(
-        Path(path).read_text(encoding="utf-8"), node_name, allow_missing=allow_missing
-    )
+    """Read and validate ``config/controller.yaml`` (or any file in that layout); a file that
+    cannot be read or parsed is a ``ValueError`` too (one line for the user)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ValueError(f"cannot read the parameter file: {reason}") from None
+    return load_params_yaml(text, node_name, allow_missing=allow_missing)
 
 
 def default_params_path() -> Path:
