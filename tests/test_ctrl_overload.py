@@ -2,8 +2,9 @@
 driver_node; the messages lost in DDS queues before the callbacks are counted from the
 publication sequence numbers and reported in diagnostics (received + lost = sent), with a WARN.
 
-Each flood is framed by a few messages sent slowly before (so the stream is known) and one after
-(so the last loss is seen), all from one publisher: the counts are then exact.
+Before each flood the probe sends slowly until the node has booked a message and its count stands
+still (the subscription has matched on both sides); after it, one more message after a pause
+(so that a loss at the end is seen). All from one publisher: the counts are then exact.
 """
 
 from __future__ import annotations
@@ -24,15 +25,29 @@ from mwm_plant.plant_node import state_to_msg
 
 pytestmark = [pytest.mark.ros_graph, pytest.mark.timeout(180)]
 FLOOD = 20_000
-WARM = 5
+
+
+def _booked(d: dict[str, str], topic: str) -> int:
+    return int(d.get(f"{topic}_received", "0")) + int(d.get(f"{topic}_lost", "0"))
+
+
+def _settle(probe: RosProbe, pub: Any, msg: Any, diag: str, topic: str, tick: Any) -> int:
+    """Publish ``msg`` slowly until the node has booked one (the subscription matched on its
+    side too), then wait until its count stands still; returns received + lost so far."""
+    probe.wait_for(
+        lambda: _booked(probe.last_diag(diag), topic) > 0,
+        timeout=20,
+        action=lambda: (pub.publish(msg), tick()),
+        every=0.05,
+    )
+    n0 = len(probe.diags)
+    probe.wait_for(lambda: len(probe.diags) >= n0 + 2, timeout=10, action=tick, every=0.05)
+    return _booked(probe.last_diag(diag), topic)
 
 
 def _flood(probe: RosProbe, pub: Any, msg: Any, n: int) -> float:
-    """WARM messages slowly, n as fast as rclpy publishes, one more after a pause; returns the
-    flood's rate [1/s]."""
-    for _ in range(WARM):
-        pub.publish(msg)
-        probe.spin_for(0.05)
+    """n messages as fast as rclpy publishes, one more after a pause (so that a loss at the
+    end is seen); returns the flood's rate [1/s]."""
     t0 = time.perf_counter()
     for _ in range(n):
         pub.publish(msg)
@@ -63,18 +78,23 @@ def test_controller_counts_lost_operator_inputs(
             timeout=20,
         )
         state = _state_msg()
-        pub_state.publish(state)
-        rate = _flood(probe, pub_op, OperatorInput(direction=1, accelerator_pedal=0.5), FLOOD)
-        sent = FLOOD + WARM + 1
+        op = OperatorInput(direction=1, accelerator_pedal=0.5)
+
+        def tick() -> None:  # the plant's state, so that the controller is not stale
+            pub_state.publish(state)
+
+        base = _settle(probe, pub_op, op, "HST controller", "operator_input", tick)
+        rate = _flood(probe, pub_op, op, FLOOD)
+        sent = base + FLOOD + 1
 
         def counted() -> bool:
-            d = probe.last_diag("HST controller")
-            return (
-                bool(d)
-                and int(d["operator_input_received"]) + int(d["operator_input_lost"]) == sent
-            )
+            return _booked(probe.last_diag("HST controller"), "operator_input") == sent
 
-        probe.wait_for(counted, timeout=20, action=lambda: pub_state.publish(state), every=0.05)
+        try:
+            probe.wait_for(counted, timeout=20, action=tick, every=0.05)
+        except TimeoutError:
+            d = probe.last_diag("HST controller")
+            raise AssertionError(f"sent {sent}, diagnostics {d}") from None
         d = probe.last_diag("HST controller")
         warned = [
             diag
@@ -110,14 +130,20 @@ def test_driver_counts_lost_states_and_reports_diagnostics(
         assert first["_level"] == "0" and first["states"] == "0"
         assert first["scenario"] == "mode_b" and first["drive_mode"] == "normal"
         # the same machine state over and over: the driver steps once, the rest are repeats
-        rate = _flood(probe, pub_state, _state_msg(), FLOOD)
-        sent = FLOOD + WARM + 1
+        msg = _state_msg()
+        base = _settle(probe, pub_state, msg, "scenario driver", "machine_state", lambda: None)
+        rate = _flood(probe, pub_state, msg, FLOOD)
+        sent = base + FLOOD + 1
 
         def counted() -> bool:
-            d = probe.last_diag("scenario driver")
-            return int(d["machine_state_received"]) + int(d["machine_state_lost"]) == sent
+            return _booked(probe.last_diag("scenario driver"), "machine_state") == sent
 
-        probe.wait_for(counted, timeout=20)
+        try:
+            probe.wait_for(counted, timeout=20)
+        except TimeoutError:
+            raise AssertionError(
+                f"sent {sent}, diagnostics {probe.last_diag('scenario driver')}"
+            ) from None
         d = probe.last_diag("scenario driver")
         warned = [
             v
