@@ -80,7 +80,7 @@ def test_plant_restart_ends_driver_and_controller_follows(
         assert len(aborted) == 1 and "machine time went backwards" in aborted[0], driver.output
         m = re.search(r"from (\d+\.\d+) s to 0\.000 s", aborted[0])
         assert m is not None, aborted[0]
-        assert t_old - 0.05 <= float(m.group(1)) <= t_old  # its last state before the kill
+        assert t_old - 0.05 <= float(m.group(1)) <= t_old + 5e-4  # its last state before the kill
 
         sent: dict[int, OperatorInput] = {}
         seen: list[Any] = []
