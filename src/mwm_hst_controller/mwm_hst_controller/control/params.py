@@ -213,7 +213,10 @@ class NodeParams:
         10.0, 1.0, 10.0, "[Hz] rate of controller_status and diagnostics (1..10)"
     )
     operator_timeout_s: float = _f(
-        1.0, 0.0, 60.0, "[s] no OperatorInput for this long -> neutral, hold brake (0 = never)"
+        1.0,
+        0.0,
+        60.0,
+        "[s] no OperatorInput for this long -> neutral, hold brake, park brake (0 = never)",
     )
 
     def __post_init__(self) -> None:
@@ -232,13 +235,27 @@ NODE_PASSTHROUGH_KEYS = frozenset({"params_file", "use_sim_time"})
 def _check_value(key: str, value: Any, lo: float, hi: float) -> float:
     """Type and range check of one float parameter; ints are accepted and converted."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"parameter '{key}': expected a number, got {type(value).__name__}")
+        raise ValueError(_not_a_number(key, value, (lo, hi)))
     v = float(value)
     if not math.isfinite(v):
         raise ValueError(f"parameter '{key}': not finite ({v})")
     if not lo <= v <= hi:
         raise ValueError(f"parameter '{key}' = {v} out of range [{lo}, {hi}]")
     return v
+
+
+def _not_a_number(key: str, value: Any, rng: tuple[float, float] | None) -> str:
+    allowed = f" in [{rng[0]}, {rng[1]}]" if rng is not None else ""
+    return f"parameter '{key}': expected a number{allowed}, got {value!r}"
+
+
+def param_ranges() -> dict[str, tuple[float, float]]:
+    """Dotted key -> (lo, hi) of every parameter (node shell and control law)."""
+    out = {f.name: f.metadata["range"] for f in fields(NodeParams)}
+    for group in fields(ControllerParams):
+        for f in fields(getattr(ControllerParams(), group.name)):
+            out[f"{group.name}.{f.name}"] = f.metadata["range"]
+    return out
 
 
 def _check_fields(obj: Any, prefix: str) -> None:
@@ -361,7 +378,7 @@ def params_from_flat(
         group, name = key.split(".", 1)
         raw = flat.get(key, default)
         if isinstance(raw, bool) or not isinstance(raw, int | float):
-            raise ValueError(f"parameter '{key}': expected a number, got {type(raw).__name__}")
+            raise ValueError(_not_a_number(key, raw, param_ranges().get(key)))
         groups.setdefault(group, {})[name] = raw
     kwargs: dict[str, Any] = {}
     for group_field in fields(ControllerParams):
@@ -382,7 +399,7 @@ def node_params_from_flat(flat: Mapping[str, Any], *, allow_missing: bool = True
                 raise ValueError(f"missing parameter '{key}'")
     for key, raw in flat.items():
         if isinstance(raw, bool) or not isinstance(raw, int | float):
-            raise ValueError(f"parameter '{key}': expected a number, got {type(raw).__name__}")
+            raise ValueError(_not_a_number(key, raw, param_ranges().get(key)))
     return NodeParams(**dict(flat))
 
 
@@ -426,7 +443,16 @@ def load_params_yaml(
     """Parse a ROS 2 params YAML text (``node: {ros__parameters: {...}}``)."""
     import yaml  # local import: only the loader needs PyYAML
 
-    doc = yaml.safe_load(text)
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "syntax error"
+        context, cmark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+        if context and cmark is not None:  # e.g. "while parsing a flow sequence" from line 3
+            problem += f" ({context} from line {cmark.line + 1})"
+        raise ValueError(f"not valid YAML{where}: {problem}") from None
     if not isinstance(doc, Mapping):
         raise ValueError("parameter file is not a YAML mapping")
     flat = flatten(_find_node_section(doc, node_name))
@@ -440,10 +466,14 @@ def load_params_yaml(
 def load_params_file(
     path: str | Path, node_name: str = "controller_node", *, allow_missing: bool = False
 ) -> tuple[ControllerParams, NodeParams]:
-    """Read and validate ``config/controller.yaml`` (or any file in that layout)."""
-    return load_params_yaml(
-        Path(path).read_text(encoding="utf-8"), node_name, allow_missing=allow_missing
-    )
+    """Read and validate ``config/controller.yaml`` (or any file in that layout); a file that
+    cannot be read or parsed is a ``ValueError`` too (one line for the user)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ValueError(f"cannot read the parameter file: {reason}") from None
+    return load_params_yaml(text, node_name, allow_missing=allow_missing)
 
 
 def default_params_path() -> Path:
