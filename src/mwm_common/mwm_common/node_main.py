@@ -3,10 +3,10 @@
     def main(args: list[str] | None = None) -> int:
         return run_node("plant_node", PlantNode, args)
 
-- `rclpy.init` failures caused by the user (a parameter file that does not parse) and errors while
-  the node is built (`UserError`, `ValueError`, rclpy's parameter exceptions such as
-  `-p rate_hz:=fast` for a double) print ONE line, ``<node>: <what is wrong>``, to stderr and return
-  exit code 2; no traceback.
+- `rclpy.init` failures caused by the user (a parameter file that does not parse), errors while
+  the node is built (`UserError`, `ValueError`, `OSError`, rclpy's parameter exceptions such as
+  `-p rate_hz:=fast` for a double) and a `UserError` raised later print ONE line,
+  ``<node>: <what is wrong>``, to stderr and return exit code 2; no traceback.
 - Parameters given (``-p``, ``--params-file``) but not declared by the node are refused the same
   way, naming the closest declared name (a misspelt ``-p lockstp:=true`` must not run silently).
 - SIGINT / SIGTERM (rclpy's handlers) and Ctrl-C end the spin; the node is destroyed and rclpy shut
@@ -104,10 +104,14 @@ def run_node(
     node: Node | None = None
     code = 0
     try:
-        node = make_node()
-        check_declared(node)
+        try:
+            node = make_node()
+            check_declared(node)
+        except (ValueError, OSError, ParameterException) as exc:
+            # while the node is built these are the user's: a bad value, a missing file
+            raise UserError(one_line(exc)) from exc
         (spin or rclpy.spin)(node)
-    except (UserError, ValueError, ParameterException) as exc:
+    except UserError as exc:
         print(f"{name}: {one_line(exc)}", file=sys.stderr)
         code = EXIT_USER_ERROR
     except SystemExit as exc:
