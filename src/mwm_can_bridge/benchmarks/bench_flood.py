@@ -41,22 +41,12 @@ from mwm_can_bridge.hub import CanHub
 from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.codec import J1939Codec
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_bridge import bridge_exe, cpu_seconds  # noqa: E402  (the script beside this one)
+
 ECU_SA = 0x27
 IN_CONTROL_LATENCY = 0.050  # s: a command this fresh is "the ECU in control"
 NO_RX = [{"can_id": 0x1, "can_mask": 0x1FFFFFFF, "extended": True}]  # hub-side filter: none
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def bridge_exe() -> str:
-    for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        exe = Path(p) / "lib" / "mwm_can_bridge" / "can_bridge_node"
-        if exe.is_file():
-            return str(exe)
-    raise SystemExit("can_bridge_node not found: build and source the workspace first")
 
 
 def flood(url: str, rate: float, seconds: float) -> int:
