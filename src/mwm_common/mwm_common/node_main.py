@@ -74,14 +74,18 @@ def params_file_errors(args: list[str] | None) -> str | None:
             with open(path, encoding="utf-8") as f:
                 data = yaml.safe_load(f)
         except OSError as exc:
-            return f"--params-file {path}: {exc.strerror or exc}"
+            return f"Couldn't parse params file {path}: {exc.strerror or exc}"
         except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" line {mark.line + 1}" if mark is not None else ""
-            problem = getattr(exc, "problem", None) or str(exc)
-            return f"--params-file {path}:{where}: not valid YAML ({' '.join(problem.split())})"
+            # an unclosed bracket is found at the end of the file: name the line it opened on
+            mark = getattr(exc, "context_mark", None) or getattr(exc, "problem_mark", None)
+            where = f" line {mark.line + 1}:" if mark is not None else ""
+            problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+            return f"Couldn't parse params file {path}:{where} not valid YAML ({problem})"
         if data is not None and not isinstance(data, dict):
-            return f"--params-file {path}: must be a mapping of node names to ros__parameters"
+            return (
+                f"Couldn't parse params file {path}: must be a mapping of node names to "
+                "ros__parameters"
+            )
     return None
 
 

@@ -11,14 +11,14 @@ def test_params_file_errors_name_file_and_line(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("/**:\n  ros__parameters:\n    a: [1\n")
     msg = node_main.params_file_errors(["x", "--ros-args", "--params-file", str(bad)])
-    assert msg is not None and msg.startswith(f"--params-file {bad}: line ")
+    assert msg is not None and msg.startswith(f"Couldn't parse params file {bad}: line 3: ")
     assert "not valid YAML" in msg and "\n" not in msg
 
 
 def test_params_file_errors_missing_and_not_a_mapping(tmp_path: Path) -> None:
     missing = tmp_path / "nope.yaml"
     assert node_main.params_file_errors(["--params-file", str(missing)]) == (
-        f"--params-file {missing}: No such file or directory"
+        f"Couldn't parse params file {missing}: No such file or directory"
     )
     lst = tmp_path / "list.yaml"
     lst.write_text("- 1\n- 2\n")
