@@ -249,14 +249,18 @@ class TestBridgeOnBus:
         self, bus_config: dict[str, str]
     ) -> None:
         """0xC4EE0400 (bits above bit 28 set) masked to 29 bit would be an Address Claimed with
-        NAME 0 from SA 0x00, beating the engine's NAME: it must be counted and ignored."""
+        NAME 0 from SA 0x00, beating the engine's NAME: it must be counted and ignored (on
+        vcan0 checked in the QEMU guest of shared/tools/vcanvm)."""
         peer = can.Bus(**bus_config)
         try:
             with BridgeOnBus(bus_config) as b:
                 assert wait_for(lambda: b.bridge.tx["EEC1"] > 0)
                 bad = can.Message(arbitration_id=0xC4EE0400, data=bytes(8), is_extended_id=True)
                 peer.send(bad)
-                assert wait_for(lambda: b.bridge.dispatcher.errors["bad_id"] == 1)
+                # the hub carries the 32-bit value as it is (bad_id); SocketCAN reads bits 29-31
+                # as its ERR/RTR/EFF flags, so on vcan0 the same send arrives as a remote frame
+                key = "remote_frame" if bus_config["interface"] == "socketcan" else "bad_id"
+                assert wait_for(lambda: b.bridge.dispatcher.errors[key] == 1)
                 fid, data = b.codec.encode("RQST", {"RequestedPGN": 0xEE00}, source=0x27)
                 peer.send(can.Message(arbitration_id=fid, data=data, is_extended_id=True))
                 m = recv_until(peer, lambda m: (m.arbitration_id >> 8) == 0x18EEFF)
