@@ -98,3 +98,29 @@ def test_integer_for_a_double_is_accepted(workspace: Workspace, ros_env: dict[st
         rest = proc.communicate(timeout=20)[0]
     assert proc.returncode == 0, rest
     assert "plant_node ready" in rest and "plant_node: " not in rest
+
+
+def test_tick_rate_alone_publishes_every_tick(
+    workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    """-p rate_hz:=10 without publish_rate_hz (default 100 Hz, above the tick rate) starts with
+    a warning and publishes one state per 0.1 s tick (machine time between states)."""
+    exe = str(workspace.executable("mwm_plant", "plant_node"))
+    proc = subprocess.Popen(
+        [exe, "--ros-args", "-r", "__ns:=/cfg10", "-p", "rate_hz:=10"],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns="/cfg10") as probe:
+            probe.wait_for(lambda: len(probe.states) > 8, timeout=30)
+            times = [s.sim_time for s in probe.states]
+    finally:
+        proc.terminate()
+        rest = proc.communicate(timeout=20)[0]
+    assert proc.returncode == 0, rest
+    assert "publish_rate_hz 100 is above rate_hz 10" in rest
+    gaps = sorted(b - a for a, b in zip(times[1:], times[2:], strict=False))
+    assert 0.09 <= gaps[len(gaps) // 2] <= 0.11, gaps

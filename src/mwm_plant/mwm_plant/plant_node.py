@@ -65,7 +65,7 @@ NODE_NAME = "plant_node"
 NODE_PARAMS: dict[str, tuple[Any, str]] = {
     "params_file": ("", "plant parameter YAML read at start-up (library layout); '' = packaged"),
     "rate_hz": (100.0, "physics tick rate [Hz] (wall clock, or per lockstep tick)"),
-    "publish_rate_hz": (100.0, "machine_state publication rate [Hz], <= rate_hz"),
+    "publish_rate_hz": (100.0, "machine_state publication rate [Hz]; above rate_hz: every tick"),
     "command_timeout_s": (0.1, "watchdog: no valid actuator_command for this long -> currents 0"),
     "lockstep": (False, "deterministic sim-time lockstep with controller/driver, publishes /clock"),
     "lockstep_timeout_s": (5.0, "lockstep: wall time to wait for a tick's command before going on"),
@@ -252,10 +252,12 @@ class PlantNode(Node):
         if out["lockstep_min_subscribers"] != int(out["lockstep_min_subscribers"]):
             raise UserError("lockstep_min_subscribers: must be a whole number")
         if out["publish_rate_hz"] > out["rate_hz"]:
-            raise UserError(
-                f"publish_rate_hz: {out['publish_rate_hz']:g} must not exceed rate_hz"
-                f" ({out['rate_hz']:g})"
+            # e.g. -p rate_hz:=10 alone: the state cannot come faster than the ticks
+            self.get_logger().warning(
+                f"publish_rate_hz {out['publish_rate_hz']:g} is above rate_hz"
+                f" {out['rate_hz']:g}: machine_state is published every tick"
             )
+            out["publish_rate_hz"] = out["rate_hz"]
         for name in ("lockstep", "lockstep_wait_environment"):
             if not isinstance(self.get_parameter(name).value, bool):
                 raise UserError(f"{name}: must be true or false")
