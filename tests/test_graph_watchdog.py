@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
-from helpers.ros_probe import RosProbe
+from helpers.ros_probe import RosProbe, spin_until
 from helpers.workspace import Workspace
 
 from mwm_interfaces.msg import OperatorInput
@@ -96,22 +96,6 @@ HOLD_S = 60.0  # [s] machine time the machine must stay where it stopped
 HOLD_TOL = 0.01  # [m]
 
 
-def _spin_all(
-    probes: list[RosProbe], cond: Any, timeout: float, action: Any = None, every: float = 0.01
-) -> None:
-    """Spin every probe until ``cond()``; ``action()`` every ``every`` s."""
-    end = time.monotonic() + timeout
-    nxt = time.monotonic()
-    while not cond():
-        if time.monotonic() > end:
-            raise TimeoutError(f"condition not met within {timeout} s")
-        if action is not None and time.monotonic() >= nxt:
-            action()
-            nxt += every
-        for p in probes:
-            p.executor.spin_once(timeout_sec=0.002)
-
-
 def _hold_report(states: list[Any], t_from: float, full_torque: float) -> tuple[Any, float]:
     """The state at which the machine stopped after ``t_from`` (the park brake at its full
     holding torque and the machine at rest) and the largest distance from there over HOLD_S."""
@@ -168,7 +152,7 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
                 b.pub_op.publish(uphill)
 
         # (a) stands in neutral, park brake released by the controller; (b) drives uphill
-        _spin_all(
+        spin_until(
             [a, b],
             lambda: (
                 a.states
@@ -184,7 +168,7 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
         cab_on[0] = False
         t_a, t_b = a.states[-1].sim_time, b.states[-1].sim_time
         creep = a.states[-1].position - next(s for s in a.states if s.sim_time > 1.0).position
-        _spin_all(
+        spin_until(
             [a, b],
             lambda: (
                 a.states[-1].sim_time > t_a + HOLD_S + 3.0

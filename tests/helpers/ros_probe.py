@@ -85,15 +85,7 @@ class RosProbe:
         action: Callable[[], Any] | None = None,
         every: float = 0.01,
     ) -> None:
-        end = time.monotonic() + timeout
-        nxt = time.monotonic()
-        while not cond():
-            if time.monotonic() > end:
-                raise TimeoutError(f"condition not met within {timeout} s")
-            if action is not None and time.monotonic() >= nxt:
-                action()
-                nxt += every
-            self.executor.spin_once(timeout_sec=every)
+        spin_until([self], cond, timeout, action, every, spin_s=every)
 
     def command(self, **fields: Any) -> ActuatorCommand:
         msg = ActuatorCommand()
@@ -128,3 +120,25 @@ class RosProbe:
             if d:
                 return d
         return {}
+
+
+def spin_until(
+    probes: list[RosProbe],
+    cond: Callable[[], Any],
+    timeout: float = 30.0,
+    action: Callable[[], Any] | None = None,
+    every: float = 0.01,
+    spin_s: float = 0.002,
+) -> None:
+    """Spin every probe (``spin_s`` each) until ``cond()``; ``action()`` every ``every`` s;
+    TimeoutError after ``timeout`` s."""
+    end = time.monotonic() + timeout
+    nxt = time.monotonic()
+    while not cond():
+        if time.monotonic() > end:
+            raise TimeoutError(f"condition not met within {timeout} s")
+        if action is not None and time.monotonic() >= nxt:
+            action()
+            nxt += every
+        for p in probes:
+            p.executor.spin_once(timeout_sec=spin_s)
