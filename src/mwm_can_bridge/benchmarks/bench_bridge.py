@@ -32,6 +32,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import can
 
@@ -122,6 +123,23 @@ def summary(label: str, xs: list[float]) -> None:
 def cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def teardown(bus: Any, proc: subprocess.Popen[Any], ex: Any, node: Any, spin: Any) -> None:
+    """Stop the benchmark's bus, the bridge process, the executor, node and spin thread."""
+    import rclpy
+
+    bus.shutdown()
+    proc.terminate()
+    try:
+        proc.wait(5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
+    ex.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    spin.join(2)
 
 
 def bridge_exe() -> str:
@@ -290,17 +308,7 @@ def run_live(codec: J1939Codec, seconds: float, mode: str) -> None:
             summary("topic in (actuator_command) -> frame out (HCMD1)", mirror_lat)
             summary("topic in (machine_state) -> frame out (EEC1, incl. 10 ms slot)", state_lat)
             print(f"  bridge CPU: {100 * cpu / elapsed:.1f} % of one core")
-        bus.shutdown()
-        proc.terminate()
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        spin.join(2)
+        teardown(bus, proc, ex, node, spin)
 
 
 def main() -> int:

@@ -42,7 +42,7 @@ from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.codec import J1939Codec
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_bridge import bridge_exe, cpu_seconds  # noqa: E402  (the script beside this one)
+from bench_bridge import bridge_exe, cpu_seconds, teardown  # noqa: E402  (the script beside this one)
 
 ECU_SA = 0x27
 IN_CONTROL_LATENCY = 0.050  # s: a command this fresh is "the ECU in control"
@@ -294,17 +294,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
                 + ", ".join(f"{k}={v}" for k, v in vals.items())
             )
             out[item] = vals
-        bus.shutdown()
-        proc.terminate()
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        spin.join(2)
+        teardown(bus, proc, ex, node, spin)
     if as_json:
         print("RESULT " + json.dumps(out), flush=True)
     return 0
