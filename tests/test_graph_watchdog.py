@@ -151,7 +151,13 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
                 uphill.header.stamp = now
                 b.pub_op.publish(uphill)
 
-        # (a) stands in neutral, park brake released by the controller; (b) drives uphill
+        def creep_a() -> float:
+            """(a)'s position change since t = 1 s (negative: rolled back)."""
+            return a.states[-1].position - next(s for s in a.states if s.sim_time > 1.0).position
+
+        # (a) stands in neutral, park brake released by the controller, and has crept back
+        # measurably on the hold brake (its speed depends on how long it stood: wait for it);
+        # (b) drives uphill
         spin_until(
             [a, b],
             lambda: (
@@ -159,6 +165,7 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
                 and b.states
                 and a.states[-1].sim_time > 2.0
                 and not a.states[-1].park_brake_applied
+                and creep_a() < -1e-4
                 and b.states[-1].velocity > 0.5
             ),
             timeout=60,
@@ -167,7 +174,7 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
         ctl.popen.send_signal(signal.SIGKILL)
         cab_on[0] = False
         t_a, t_b = a.states[-1].sim_time, b.states[-1].sim_time
-        creep = a.states[-1].position - next(s for s in a.states if s.sim_time > 1.0).position
+        creep = creep_a()
         spin_until(
             [a, b],
             lambda: (
