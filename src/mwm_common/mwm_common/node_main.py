@@ -94,8 +94,13 @@ def run_node(
     make_node: Callable[[], Node],
     args: list[str] | None = None,
     spin: Callable[[Node], None] | None = None,
+    help_text: Callable[[], str] | None = None,
 ) -> int:
-    """Initialise rclpy, build the node, spin it until shutdown; return the exit code."""
+    """Initialise rclpy, build the node, spin it until shutdown; return the exit code.
+    ``help_text``: printed for ``-h`` / ``--help`` (before any ``--ros-args``), exit 0."""
+    if help_text is not None and wants_help(args):
+        print(help_text(), end="")
+        return 0
     problem = params_file_errors(args)
     if problem is not None:
         print(f"{name}: {problem}", file=sys.stderr)
@@ -135,6 +140,14 @@ def run_node(
                 pass
         rclpy.try_shutdown()
     return code
+
+
+def wants_help(args: list[str] | None) -> bool:
+    """``-h`` or ``--help`` among the arguments before ``--ros-args``."""
+    argv = list(sys.argv[1:] if args is None else args)
+    if "--ros-args" in argv:
+        argv = argv[: argv.index("--ros-args")]
+    return "-h" in argv or "--help" in argv
 
 
 def one_line(exc: BaseException) -> str:
