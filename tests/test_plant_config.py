@@ -39,14 +39,19 @@ def error_line(out: subprocess.CompletedProcess[str]) -> str:
     [
         (
             "command_timeout_s:=-1.0",
-            "plant_node: command_timeout_s: -1.0 is out of range in [0.005, 60]",
+            "plant_node: command_timeout_s: -1.0 is out of range"
+            " (allowed: a number in [0.005, 60])",
         ),
-        ("rate_hz:=0.0", "plant_node: rate_hz: 0.0 is out of range in [1, 1000]"),
+        (
+            "rate_hz:=0.0",
+            "plant_node: rate_hz: 0.0 is out of range (allowed: a number in [1, 1000])",
+        ),
         ("rate_hz:=fast", "plant_node: rate_hz: must be a number in [1, 1000], got 'fast'"),
         ("lockstp:=true", "plant_node: unknown parameter 'lockstp' (did you mean 'lockstep'?)"),
         (
             "engine.max_power_kw:=2000.0",
-            "engine.max_power_kw out of range Min: 5.0, Max: 1000.0",
+            "plant_node: engine.max_power_kw: 2000.0 is out of range"
+            " (allowed: a number in [5, 1000])",
         ),
         ("environment.payload_kg:=14000.0", "maximum payload 2500 kg"),
     ],

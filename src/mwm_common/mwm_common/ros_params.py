@@ -26,6 +26,7 @@ _TYPES = {
     "int": Parameter.Type.INTEGER,
     "bool": Parameter.Type.BOOL,
     "str": Parameter.Type.STRING,
+    "str_list": Parameter.Type.STRING_ARRAY,
 }
 
 

@@ -30,7 +30,7 @@ import yaml
 
 from .errors import UserError, unknown_keys_message
 
-KINDS = ("float", "int", "bool", "str")
+KINDS = ("float", "int", "bool", "str", "str_list")
 
 
 class ParameterError(UserError, ValueError):
@@ -39,7 +39,8 @@ class ParameterError(UserError, ValueError):
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter. ``default`` fixes the type: float, int, bool or str."""
+    """One parameter. ``default`` fixes the type: float, int, bool, str or a tuple of str
+    (a string array: ``str_list``)."""
 
     key: str
     default: Any
@@ -54,6 +55,8 @@ class Param:
     """Factor from the unit of the key to SI (used by cores that pack values, e.g. the plant)."""
 
     def __post_init__(self) -> None:
+        if isinstance(self.default, list):
+            object.__setattr__(self, "default", tuple(self.default))
         if self.kind == "float":
             object.__setattr__(self, "default", float(self.default))
         if self.choices and self.default not in self.choices:
@@ -70,16 +73,20 @@ class Param:
             return "float"
         if isinstance(d, str):
             return "str"
+        if isinstance(d, tuple) and all(isinstance(x, str) for x in d):
+            return "str_list"
         raise TypeError(f"{self.key}: unsupported default {d!r}")
 
     def allowed(self) -> str:
         """What is allowed, for messages and descriptions: 'a number in [1, 1000]', ..."""
         if self.choices:
-            return "one of " + ", ".join(self.choices)
+            return "one of " + ", ".join(c or "''" for c in self.choices)
         if self.kind == "bool":
             return "true or false"
         if self.kind == "str":
             return "a string"
+        if self.kind == "str_list":
+            return "a list of strings"
         noun = "a whole number" if self.kind == "int" else "a number"
         if self.lo is not None and self.hi is not None:
             return f"{noun} in [{self.lo:g}, {self.hi:g}]"
@@ -106,6 +113,10 @@ class Param:
             if not isinstance(value, bool):
                 raise bad
             return value
+        if kind == "str_list":
+            if not isinstance(value, list | tuple) or any(not isinstance(x, str) for x in value):
+                raise bad
+            return list(value)
         if kind == "str":
             if not isinstance(value, str):
                 raise bad
@@ -286,6 +297,8 @@ class Schema:
 
 
 def _yaml_scalar(v: Any) -> str:
+    if isinstance(v, tuple):
+        v = list(v)
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):

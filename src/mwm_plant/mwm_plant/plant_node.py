@@ -28,10 +28,11 @@ Command fields outside their physical range are saturated (``limits.clamp_comman
 per field); a command with a NaN / infinite field is rejected and counted, the last good one
 kept until the timeout.
 
-Parameters: the physics parameters of ``mwm_plant/config/plant.yaml`` are declared with their
-dotted names (``engine.max_power_kw``, ...), defaults from that file or from ``params_file``;
-``--ros-args --params-file`` overrides them. Changes at run time are validated as a set and
-rejected with the reason when invalid. Node settings: see ``NODE_PARAMS``.
+Parameters (``mwm_plant.node_params``, one schema; ``--help`` lists them): the node settings
+(read-only at run time), the environment (settable at run time) and the physics parameters of
+``mwm_plant/config/plant.yaml`` with their dotted names (``engine.max_power_kw``, ...), defaults
+from that file or from ``params_file``; ``--ros-args --params-file`` overrides them. Changes at
+run time are validated as a set and rejected with the reason when invalid.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from collections import deque
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
@@ -51,54 +52,13 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from mwm_common.counters import SequenceGaps
-from mwm_common.errors import UserError, check_number
 from mwm_common.node_main import counting, run_node
+from mwm_common.ros_params import changed_values, declare
 from mwm_interfaces.msg import ActuatorCommand, EnergyBalance, MachineState, WorkEnvironment
+from mwm_plant.node_params import ENVIRONMENT, NODE, NODE_NAME, PHYSICS, help_text, physics
 from mwm_plant.physics import ParameterError, Plant, load_params, pack
 from mwm_plant.physics.limits import RANGED_FIELDS, clamp_command, overspeed
-from mwm_plant.physics.params import SCHEMA, SPECS, validate
-from mwm_plant.physics.surfaces import DEFAULT_TERRAIN, TERRAINS
-
-NODE_NAME = "plant_node"
-
-# name: (default, description)
-NODE_PARAMS: dict[str, tuple[Any, str]] = {
-    "params_file": ("", "plant parameter YAML read at start-up (library layout); '' = packaged"),
-    "rate_hz": (100.0, "physics tick rate [Hz] (wall clock, or per lockstep tick)"),
-    "publish_rate_hz": (100.0, "machine_state publication rate [Hz]; above rate_hz: every tick"),
-    "command_timeout_s": (0.1, "watchdog: no valid actuator_command for this long -> currents 0"),
-    "lockstep": (False, "deterministic sim-time lockstep with controller/driver, publishes /clock"),
-    "lockstep_timeout_s": (5.0, "lockstep: wall time to wait for a tick's command before going on"),
-    "lockstep_retry_s": (0.25, "lockstep: re-publish the state if no answer after this wall time"),
-    "lockstep_min_subscribers": (1, "lockstep: machine_state subscribers needed before starting"),
-    "lockstep_wait_environment": (
-        False,
-        "lockstep: also wait for work_environment(t_k) each tick (set when a scenario driver runs)",
-    ),
-    "lockstep_duration_s": (0.0, "lockstep: stop (exit 0) after this machine time; 0 = never"),
-    "max_catch_up_s": (0.5, "real time: longest wall gap advanced in one tick (rest dropped)"),
-}
-
-# allowed range of each numeric node setting (checked at start-up: one line, exit 2)
-NODE_RANGES: dict[str, tuple[float, float]] = {
-    "rate_hz": (1.0, 1000.0),
-    "publish_rate_hz": (0.1, 1000.0),
-    "command_timeout_s": (0.005, 60.0),
-    "lockstep_timeout_s": (0.01, 3600.0),
-    "lockstep_retry_s": (0.001, 60.0),
-    "lockstep_min_subscribers": (0, 100),
-    "lockstep_duration_s": (0.0, 1.0e7),
-    "max_catch_up_s": (0.001, 10.0),
-}
-
-# run-time settable environment (ros2 param set); work_environment messages override them
-ENV_PARAMS: dict[str, tuple[Any, str]] = {
-    "environment.surface": (DEFAULT_TERRAIN, "terrain (see mwm_plant README); applied at once"),
-    "environment.slope_rad": (0.0, "road slope [rad], positive uphill"),
-    "environment.rolling_resistance": (-1.0, "f_r override [1]; < 0 = the terrain's"),
-    "environment.loading_force_n": (0.0, "loading (digging) force [N]"),
-    "environment.payload_kg": (0.0, "payload [kg]"),
-}
+from mwm_plant.physics.params import validate
 
 
 def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
@@ -124,51 +84,31 @@ def _stamp_ns(stamp: Any) -> int:
 class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        for name, (default, doc) in {**NODE_PARAMS, **ENV_PARAMS}.items():
-            # numbers: any type accepted at declaration (-p rate_hz:=100 for a double), then
-            # checked here, so that a wrong value is one line naming the key and its range
-            dynamic = isinstance(default, (int, float)) and not isinstance(default, bool)
-            self.declare_parameter(
-                name, default, ParameterDescriptor(description=doc, dynamic_typing=dynamic)
-            )
-        g = self.get_parameter
-        node_values = self._check_node_params()
-        params_file = g("params_file").value
-        if not isinstance(params_file, str):
-            raise UserError(f"params_file: must be a path (string), got {params_file!r}")
+        node_values = self._check_node_params(declare(self, NODE))
+        self.env_params = declare(self, ENVIRONMENT)
+        params_file = node_values["params_file"]
         base = load_params(params_file) if params_file else load_params()
-        for spec in SCHEMA:
-            self.declare_parameter(
-                spec.key,
-                float(base[spec.key]),
-                ParameterDescriptor(
-                    description=spec.doc,
-                    dynamic_typing=True,
-                    floating_point_range=[FloatingPointRange(from_value=spec.lo, to_value=spec.hi)],
-                ),
-            )
-        values = validate({s.key: g(s.key).value for s in SCHEMA}, source="ROS parameters")
+        values = validate(declare(self, physics(base)), source="ROS parameters")
         self.rate_hz = node_values["rate_hz"]
         self.publish_every = max(1, round(self.rate_hz / node_values["publish_rate_hz"]))
         self.command_timeout = node_values["command_timeout_s"]
-        self.lockstep = bool(g("lockstep").value)
+        self.lockstep = node_values["lockstep"]
         self.lockstep_timeout = node_values["lockstep_timeout_s"]
         self.lockstep_retry = node_values["lockstep_retry_s"]
-        self.lockstep_min_subs = int(node_values["lockstep_min_subscribers"])
-        self.lockstep_wait_env = bool(g("lockstep_wait_environment").value)
+        self.lockstep_min_subs = node_values["lockstep_min_subscribers"]
+        self.lockstep_wait_env = node_values["lockstep_wait_environment"]
         self.lockstep_duration = node_values["lockstep_duration_s"]
         self.max_catch_up = node_values["max_catch_up_s"]
         self.tick = 1.0 / self.rate_hz
 
         self.plant = Plant(values)
-        self.env_params = {k: g(k).value for k in ENV_PARAMS}
         self._set_env_params(self.env_params)  # ValueError -> main() reports and exits
-        for name in {**NODE_PARAMS, **ENV_PARAMS}:
-            self.get_logger().info(f"param {name} = {g(name).value!r}")
-        for spec in SCHEMA:
-            self.get_logger().debug(f"param {spec.key} = {values[spec.key]!r}")
+        for name, value in {**node_values, **self.env_params}.items():
+            self.get_logger().info(f"param {name} = {value!r}")
+        for key, value in values.items():
+            self.get_logger().debug(f"param {key} = {value!r}")
         self.get_logger().info(
-            f"{len(SCHEMA)} physics parameters loaded (step {values['sim.step_s'] * 1e3:.2f} ms)"
+            f"{len(PHYSICS)} physics parameters loaded (step {values['sim.step_s'] * 1e3:.2f} ms)"
         )
         self.add_on_set_parameters_callback(self._on_params)
 
@@ -244,24 +184,16 @@ class PlantNode(Node):
             f"{self.rate_hz:g} Hz tick)"
         )
 
-    def _check_node_params(self) -> dict[str, float]:
-        """The numeric node settings, each checked against NODE_RANGES (UserError names it)."""
-        out: dict[str, float] = {}
-        for name, (lo, hi) in NODE_RANGES.items():
-            out[name] = check_number(name, self.get_parameter(name).value, lo, hi)
-        if out["lockstep_min_subscribers"] != int(out["lockstep_min_subscribers"]):
-            raise UserError("lockstep_min_subscribers: must be a whole number")
-        if out["publish_rate_hz"] > out["rate_hz"]:
+    def _check_node_params(self, values: dict[str, Any]) -> dict[str, Any]:
+        """The node settings (checked against NODE by ``declare``), publish_rate_hz capped."""
+        if values["publish_rate_hz"] > values["rate_hz"]:
             # e.g. -p rate_hz:=10 alone: the state cannot come faster than the ticks
             self.get_logger().warning(
-                f"publish_rate_hz {out['publish_rate_hz']:g} is above rate_hz"
-                f" {out['rate_hz']:g}: machine_state is published every tick"
+                f"publish_rate_hz {values['publish_rate_hz']:g} is above rate_hz"
+                f" {values['rate_hz']:g}: machine_state is published every tick"
             )
-            out["publish_rate_hz"] = out["rate_hz"]
-        for name in ("lockstep", "lockstep_wait_environment"):
-            if not isinstance(self.get_parameter(name).value, bool):
-                raise UserError(f"{name}: must be true or false")
-        return out
+            values["publish_rate_hz"] = values["rate_hz"]
+        return values
 
     # ------------------------------------------------------------------ inputs
     def _on_command(self, msg: ActuatorCommand) -> None:
@@ -343,17 +275,14 @@ class PlantNode(Node):
         return True
 
     def _set_env_params(self, v: dict[str, Any]) -> None:
-        surface = str(v["environment.surface"])
-        if surface not in TERRAINS:
-            raise ValueError(
-                f"environment.surface '{surface}' unknown; known: " + ", ".join(sorted(TERRAINS))
-            )
+        """Apply the environment parameters (checked against ENVIRONMENT); ValueError names a
+        value outside the machine's envelope."""
         self.plant.set_environment(
-            surface=surface,
-            slope=float(v["environment.slope_rad"]),
-            rolling_resistance=float(v["environment.rolling_resistance"]),
-            loading_force=float(v["environment.loading_force_n"]),
-            payload_mass=float(v["environment.payload_kg"]),
+            surface=v["environment.surface"],
+            slope=v["environment.slope_rad"],
+            rolling_resistance=v["environment.rolling_resistance"],
+            loading_force=v["environment.loading_force_n"],
+            payload_mass=v["environment.payload_kg"],
         )
 
     def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
@@ -369,33 +298,24 @@ class PlantNode(Node):
         return resp
 
     def _on_params(self, params: list[Parameter]) -> SetParametersResult:
-        """Physics and environment parameters change at run time, validated as a set."""
-        for p in params:
-            if p.name in NODE_PARAMS:
-                return SetParametersResult(
-                    successful=False, reason=f"'{p.name}' is read-only at run time"
-                )
-        changes = {p.name: p.value for p in params if p.name in SPECS}
-        env = {p.name: p.value for p in params if p.name in ENV_PARAMS}
+        """Physics and environment parameters change at run time, checked against the schema
+        and validated as a set (the node settings are read-only: rclpy refuses them)."""
         packed = None
-        values = dict(self.plant.params)
-        if changes:
-            values.update(changes)  # validate() checks the types (an integer is a number)
-            try:
-                values = validate(values, source="parameter change")
+        try:
+            env = changed_values(params, ENVIRONMENT)
+            changes = changed_values(params, PHYSICS)
+            values = dict(self.plant.params)
+            if changes:
+                values = validate({**values, **changes}, source="parameter change")
                 packed = pack(values)
-            except (ParameterError, TypeError, ValueError) as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-            if packed[0] != self.plant.p[0]:
-                return SetParametersResult(
-                    successful=False, reason="'sim.step_s' can only be set at start-up"
-                )
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
         if env:
             new_env = {**self.env_params, **env}
             saved = self.plant.u.copy(), self.plant.surface
             try:
                 self._set_env_params(new_env)
-            except (ValueError, TypeError) as exc:
+            except ValueError as exc:
                 self.plant.u[:], self.plant.surface = saved
                 return SetParametersResult(successful=False, reason=str(exc))
             self.env_params = new_env
@@ -626,7 +546,7 @@ class PlantNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(NODE_NAME, PlantNode, args)
+    return run_node(NODE_NAME, PlantNode, args, help_text=help_text)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ import yaml
 
 from mwm_plant.physics import ParameterError, default_params_path, load_params, pack
 from mwm_plant.physics import layout as L
-from mwm_plant.physics.params import SCHEMA, load_file, to_yaml
+from mwm_plant.physics.params import SCHEMA, load_file, to_yaml, unit_of
 
 
 def test_default_file_is_complete_and_matches_schema() -> None:
@@ -90,3 +90,35 @@ def test_partial_override_and_roundtrip(tmp_path: Path) -> None:
     g = tmp_path / "full.yaml"
     g.write_text(to_yaml(v))
     assert load_file(g) == v
+
+
+def test_units_and_si_factors_from_the_key_suffix() -> None:
+    """The unit and the factor to SI follow from the key's suffix (longest suffix wins)."""
+    assert unit_of("engine.max_power_kw") == ("kW", 1000.0)
+    assert unit_of("hst.check_valve_conductance_lpm_bar")[0] == "(l/min)/bar"
+    assert unit_of("engine.fuel_density_kg_l") == ("kg/l", 1000.0)
+    assert unit_of("hst.friction_speed_scale_rad_s") == ("rad/s", 1.0)
+    assert unit_of("gearbox.ratio_1") == ("", 1.0)
+    p = pack(load_params())
+    assert p[L.P_E_PMAX] == 75000.0
+    assert p[L.P_E_RHO] == pytest.approx(835.0)  # kg/m^3
+    assert p[L.P_H_PREL] == pytest.approx(420e5)  # Pa
+    assert p[L.P_A_EDC_I1] == pytest.approx(0.82)  # A
+    assert p[L.P_E_BRMAX] == pytest.approx(0.6)  # 60 % of P_max
+    assert p[L.P_H_KCV] == pytest.approx(50e-3 / 60 / 1e5)  # m^3/(s Pa)
+    assert p[L.P_H_VLINE] == pytest.approx(1e-3)  # 1 l in m^3
+
+
+def test_every_parameter_has_its_slot_in_schema_order() -> None:
+    """layout.P_INDEX follows the schema; the named slots and the derived ones are distinct."""
+    assert list(L.P_INDEX) == SCHEMA.keys()
+    assert list(L.P_INDEX.values()) == list(range(len(SCHEMA)))
+    names = [n for n in dir(L) if n.startswith("P_") and n != "P_INDEX"]
+    slots = [getattr(L, n) for n in names]
+    assert len(set(slots)) == len(slots) and max(slots) == L.NP - 1
+    assert L.P_E_WIDL == L.P_INDEX["engine.idle_speed_rpm"]
+
+
+def test_step_is_start_up_only() -> None:
+    assert SCHEMA["sim.step_s"].read_only
+    assert not SCHEMA["body.mass_kg"].read_only

@@ -42,7 +42,7 @@ from mwm_hst_controller.control.params import (
     split_flat,
 )
 from mwm_plant.physics import Plant, load_params
-from mwm_plant.physics.params import SPECS as PLANT_SPECS
+from mwm_plant.physics.params import SCHEMA as PLANT_SPECS
 
 from .metrics import summarize
 from .operator import ScenarioDriver, StopRecord

@@ -4,7 +4,8 @@ Public API: :class:`Plant`, :func:`load_params`, :class:`ParameterError`, the te
 and the HST design calculator (:mod:`mwm_plant.physics.design`).
 """
 
-from .params import ParameterError, default_params_path, defaults, load_params, pack
+from .packing import pack
+from .params import ParameterError, default_params_path, defaults, load_params
 from .plant import Plant
 from .surfaces import BURCKHARDT, TERRAINS, terrain
 

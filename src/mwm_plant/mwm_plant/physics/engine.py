@@ -20,7 +20,7 @@
   three-point allowed-speed-difference map (Fig. 4.4); the rack follows with the first-order
   delay of eq. 4.7.
 * Fuel: indicated efficiency eta_i(n) = eta_0 (1 - k ((n - n_best)/n_max)^2), fuel mass flow
-  = T_CO w / (eta_i LHV). eta_0 is set (params.indicated_efficiency_peak) so that the effective
+  = T_CO w / (eta_i LHV). eta_0 is set (packing.indicated_efficiency_peak) so that the effective
   map g_CE(n, T_ID) = fuel / (T_ID w) has its minimum exactly at bsfc_min (210 g/kWh).
 """
 

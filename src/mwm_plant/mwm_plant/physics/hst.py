@@ -12,7 +12,7 @@ Closed loop: H1 swashplate pump and S51 bent-axis motor joined by lines A and B.
 * Cross-port high-pressure relief valves A -> B and B -> A (differential setting).
 * Torque losses of each unit: T_loss = c_f D_max |dp| + c_v |w| + T_0, opposing the rotation
   (sign smoothed over friction_speed_scale). Coefficients are derived from the rated
-  volumetric / mechanical-hydraulic efficiencies (params.pack), so at the rating point the
+  volumetric / mechanical-hydraulic efficiencies (packing.pack), so at the rating point the
   units give exactly the quoted efficiencies; away from it the losses follow the structure of
   the Wilson / Ivantysyn loss models.
 

@@ -3,10 +3,15 @@
 The physics runs on four float64 vectors so that one machine and a batch of machines share
 one compiled kernel: ``x`` (state), ``u`` (inputs), ``p`` (parameters, SI) and ``y``
 (auxiliary outputs of the last step). Module-level integers are frozen by numba at compile
-time, so indexing costs nothing.
+time, so indexing costs nothing. The parameter slots are those of the parameter schema
+(``params.SCHEMA``), named here where the kernel reads them.
 """
 
 from __future__ import annotations
+
+from itertools import count
+
+from .params import SCHEMA
 
 # ---------------------------------------------------------------- state x
 X_WE = 0  # engine speed [rad/s]
@@ -73,102 +78,116 @@ U_PARK_REL = 15  # 1.0 = park brake release pressure on (released); 0.0 = spring
 NU = 16
 
 # ---------------------------------------------------------------- parameters p (SI)
-P_DT = 0
+# Every schema parameter has a slot, in schema order (params.SCHEMA): its value in SI units
+# (packing.pack). The names below are the slots the kernel reads; the derived coefficients
+# packing.pack computes follow after the schema's slots.
+P_INDEX: dict[str, int] = {q.key: i for i, q in enumerate(SCHEMA)}
+_derived = count(len(P_INDEX))
+
+
+def _slot(key: str) -> int:
+    return P_INDEX[key]
+
+
+P_DT = _slot("sim.step_s")
 # engine
-P_E_PMAX = 1  # [W]
-P_E_WMAX = 2  # rated (maximum) speed [rad/s]
-P_E_WIDL = 3  # idle speed [rad/s]
-P_E_WMIN = 4  # minimum (stall) speed [rad/s]
-P_E_WPEAK = 5  # speed of peak torque [rad/s]
-P_E_TRISE = 6  # torque rise (T_peak / T_rated - 1) [1]
-P_E_J = 7  # engine + pump inertia [kg m^2]
-P_E_TFR = 8  # fuel rack time constant (eq. 4.7) [s]
-P_E_BRMAX = 9  # shuffle (maximum engine braking) power at rated speed / P_max [1]
-P_E_BRMIN = 10  # shuffle power at minimum speed / P_max [1]
-P_E_ETA0 = 11  # indicated efficiency at the best speed (derived from the 210 g/kWh minimum)
-P_E_WBEST = 12  # speed of best efficiency [rad/s]
-P_E_ETAK = 13  # efficiency fall-off with speed [1]
-P_E_LHV = 14  # fuel lower heating value [J/kg]
-P_E_RHO = 15  # fuel density [kg/m^3]
-P_E_GOV_W0 = 16  # allowed speed difference map: demand speeds (3 points) [rad/s]
-P_E_GOV_W1 = 17
-P_E_GOV_W2 = 18
-P_E_GOV_E0 = 19  # allowed speed difference at those points [rad/s]
-P_E_GOV_E1 = 20
-P_E_GOV_E2 = 21
+P_E_PMAX = _slot("engine.max_power_kw")  # [W]
+P_E_WMAX = _slot("engine.max_speed_rpm")  # rated (maximum) speed [rad/s]
+P_E_WIDL = _slot("engine.idle_speed_rpm")  # idle speed [rad/s]
+P_E_WMIN = _slot("engine.min_speed_rpm")  # minimum (stall) speed [rad/s]
+P_E_WPEAK = _slot("engine.peak_torque_speed_rpm")  # speed of peak torque [rad/s]
+P_E_TRISE = _slot("engine.torque_rise")  # torque rise (T_peak / T_rated - 1) [1]
+P_E_J = _slot("engine.inertia_kgm2")  # engine + pump inertia [kg m^2]
+P_E_TFR = _slot("engine.rack_time_constant_s")  # fuel rack time constant (eq. 4.7) [s]
+P_E_BRMAX = _slot("engine.brake_power_max_pct")  # shuffle power at rated speed / P_max [1]
+P_E_BRMIN = _slot("engine.brake_power_min_pct")  # shuffle power at minimum speed / P_max [1]
+P_E_FRMAX = _slot("engine.friction_power_max_pct")  # firing friction at rated speed / P_max
+P_E_FRMIN = _slot("engine.friction_power_min_pct")  # firing friction at minimum speed / P_max
+P_E_WBEST = _slot("engine.bsfc_best_speed_rpm")  # speed of best efficiency [rad/s]
+P_E_ETAK = _slot("engine.bsfc_speed_falloff")  # efficiency fall-off with speed [1]
+P_E_LHV = _slot("engine.fuel_lhv_mj_kg")  # fuel lower heating value [J/kg]
+P_E_RHO = _slot("engine.fuel_density_kg_l")  # fuel density [kg/m^3]
+# allowed speed difference map: demand speeds (3 points) [rad/s], allowed difference there
+P_E_GOV_W0 = _slot("engine.governor_demand_low_rpm")
+P_E_GOV_W1 = _slot("engine.governor_demand_mid_rpm")
+P_E_GOV_W2 = _slot("engine.governor_demand_high_rpm")
+P_E_GOV_E0 = _slot("engine.governor_allowed_low_rpm")
+P_E_GOV_E1 = _slot("engine.governor_allowed_mid_rpm")
+P_E_GOV_E2 = _slot("engine.governor_allowed_high_rpm")
 # HST
-P_H_DP = 22  # pump displacement [m^3/rad]
-P_H_DM = 23  # motor displacement [m^3/rad]
-P_H_ZMMIN = 24  # motor minimum displacement ratio (mechanical stop)
-P_H_BETA = 25  # effective bulk modulus [Pa]
-P_H_VLINE = 26  # volume of each line [m^3]
-P_H_PCH = 27  # charge pressure [Pa]
-P_H_DCH = 28  # charge pump displacement [m^3/rad]
-P_H_ETACH = 29  # charge pump total efficiency [1]
-P_H_KCV = 30  # check valve conductance [m^3/(s Pa)]
-P_H_PREL = 31  # high pressure relief setting (differential) [Pa]
-P_H_KREL = 32  # relief valve conductance above cracking [m^3/(s Pa)]
-P_H_KLP = 33  # pump internal (cross-port) leakage [m^3/(s Pa)]
-P_H_KEP = 34  # pump external (case) leakage per line [m^3/(s Pa)]
-P_H_KLM = 35  # motor internal leakage [m^3/(s Pa)]
-P_H_KEM = 36  # motor external leakage per line [m^3/(s Pa)]
-P_H_CFP = 37  # pump pressure-proportional friction [1] (T = c D_max |dp|)
-P_H_CVP = 38  # pump viscous friction [N m s]
-P_H_T0P = 39  # pump constant friction [N m]
-P_H_CFM = 40
-P_H_CVM = 41
-P_H_T0M = 42
-P_H_WEPS = 43  # speed scale of the friction sign smoothing [rad/s]
-P_A_EDC_I0 = 44  # EDC threshold current [A]
-P_A_EDC_I1 = 45  # EDC end current [A]
-P_A_EDC_IMAX = 46
-P_A_EDC_TAU = 47  # pump servo time constant [s]
-P_A_EDC_RATE = 48  # pump servo rate limit [1/s]
-P_A_D8_I0 = 49  # D8 start current (maximum displacement) [A]
-P_A_D8_I1 = 50  # D8 end current (minimum displacement) [A]
-P_A_D8_IMAX = 51
-P_A_D8_TAU = 52
-P_A_D8_RATE = 53
-P_A_PCOR = 54  # PCOR start pressure [Pa]
-P_A_PCOR_BAND = 55  # PCOR regulation band [Pa]
+P_H_DP = _slot("hst.pump_displacement_cc")  # pump displacement [m^3/rad]
+P_H_DM = _slot("hst.motor_displacement_cc")  # motor displacement [m^3/rad]
+P_H_ZMMIN = _slot("hst.motor_min_ratio")  # motor minimum displacement ratio (mechanical stop)
+P_H_BETA = _slot("hst.bulk_modulus_bar")  # effective bulk modulus [Pa]
+P_H_VLINE = _slot("hst.line_volume_l")  # volume of each line [m^3]
+P_H_PCH = _slot("hst.charge_pressure_bar")  # charge pressure [Pa]
+P_H_DCH = _slot("hst.charge_pump_cc")  # charge pump displacement [m^3/rad]
+P_H_ETACH = _slot("hst.charge_pump_efficiency")  # charge pump total efficiency [1]
+P_H_KCV = _slot("hst.check_valve_conductance_lpm_bar")  # check valve conductance [m^3/(s Pa)]
+P_H_PREL = _slot("hst.relief_pressure_bar")  # high pressure relief setting (differential) [Pa]
+P_H_KREL = _slot("hst.relief_conductance_lpm_bar")  # relief conductance [m^3/(s Pa)]
+P_H_WEPS = _slot("hst.friction_speed_scale_rad_s")  # friction sign smoothing [rad/s]
+# displacement actuators
+P_A_EDC_I0 = _slot("actuators.edc_threshold_current_ma")  # EDC threshold current [A]
+P_A_EDC_I1 = _slot("actuators.edc_end_current_ma")  # EDC end current [A]
+P_A_EDC_IMAX = _slot("actuators.edc_max_current_ma")
+P_A_EDC_TAU = _slot("actuators.edc_time_constant_s")  # pump servo time constant [s]
+P_A_EDC_RATE = _slot("actuators.edc_rate_limit_per_s")  # pump servo rate limit [1/s]
+P_A_D8_I0 = _slot("actuators.d8_start_current_ma")  # D8 start current (maximum displacement)
+P_A_D8_I1 = _slot("actuators.d8_end_current_ma")  # D8 end current (minimum displacement) [A]
+P_A_D8_IMAX = _slot("actuators.d8_max_current_ma")
+P_A_D8_TAU = _slot("actuators.d8_time_constant_s")
+P_A_D8_RATE = _slot("actuators.d8_rate_limit_per_s")
+P_A_PCOR = _slot("actuators.pcor_start_pressure_bar")  # PCOR start pressure [Pa]
+P_A_PCOR_BAND = _slot("actuators.pcor_band_bar")  # PCOR regulation band [Pa]
 # gearbox / differential
-P_G_I1 = 56
-P_G_I2 = 57
-P_G_ETA = 58
-P_G_TNEUT = 59  # neutral (torque interruption) phase of a shift [s]
-P_G_TSYNC = 60  # synchroniser torque at the gearbox input [N m]
-P_G_JIN = 61  # motor + gearbox input inertia [kg m^2]
-P_D_IF = 62  # final (central differential) ratio
-P_D_ETA = 63
-P_D_SHARE = 64  # front torque share in the open differential
-P_D_LOCKTOL = 65  # speed difference below which the lock engages [rad/s]
+P_G_I1 = _slot("gearbox.ratio_1")
+P_G_I2 = _slot("gearbox.ratio_2")
+P_G_ETA = _slot("gearbox.efficiency")
+P_G_TNEUT = _slot("gearbox.neutral_time_s")  # neutral (torque interruption) phase [s]
+P_G_TSYNC = _slot("gearbox.synchroniser_torque_nm")  # synchroniser torque at the input [N m]
+P_G_JIN = _slot("gearbox.input_inertia_kgm2")  # motor + gearbox input inertia [kg m^2]
+P_D_IF = _slot("differential.final_ratio")  # final (central differential) ratio
+P_D_ETA = _slot("differential.efficiency")
+P_D_SHARE = _slot("differential.front_torque_share")  # front torque share, open differential
+P_D_LOCKTOL = _slot("differential.lock_speed_tolerance_rad_s")  # lock engages below [rad/s]
 # wheels
-P_W_R = 66
-P_W_J = 67  # per axle [kg m^2]
-P_W_SIGMA = 68  # relaxation length [m]
-P_W_DAMP = 69  # tyre deflection damping ratio [1]
-P_W_TBMAX = 70  # maximum service brake torque per axle [N m]
-# body
-P_B_M = 71
-P_B_LF = 72
-P_B_LR = 73
-P_B_H = 74
-P_B_CX = 75
-P_B_S = 76
-P_B_RHO = 77
-P_B_G = 78
-P_B_PX = 79  # payload position ahead of the front axle [m]
-P_B_PH = 80  # payload height [m]
-P_E_FRMAX = 81  # firing friction power at rated speed / P_max [1]
-P_E_FRMIN = 82  # firing friction power at minimum speed / P_max [1]
+P_W_R = _slot("wheels.radius_m")
+P_W_J = _slot("wheels.inertia_kgm2")  # per axle [kg m^2]
+P_W_SIGMA = _slot("wheels.relaxation_length_m")  # relaxation length [m]
+P_W_DAMP = _slot("wheels.deflection_damping_ratio")  # tyre deflection damping ratio [1]
+P_W_TBMAX = _slot("wheels.max_brake_torque_nm")  # maximum service brake torque per axle [N m]
 # park brake (spring-applied, hydraulically released; SAHR), acting at each axle
-P_PB_TMAX = 83  # holding torque per axle [N m]
-P_PB_RATE_ON = 84  # engage rate: holding torque / engage time [N m/s]
-P_PB_RATE_OFF = 85  # release rate: holding torque / release time [N m/s]
+P_PB_TMAX = _slot("wheels.park_brake_torque_nm")  # holding torque per axle [N m]
+# body
+P_B_M = _slot("body.mass_kg")
+P_B_LF = _slot("body.cog_to_front_axle_m")
+P_B_LR = _slot("body.cog_to_rear_axle_m")
+P_B_H = _slot("body.cog_height_m")
+P_B_CX = _slot("body.drag_coefficient")
+P_B_S = _slot("body.frontal_area_m2")
+P_B_RHO = _slot("body.air_density_kg_m3")
+P_B_G = _slot("body.gravity_m_s2")
+P_B_PX = _slot("body.payload_ahead_of_front_axle_m")  # payload ahead of the front axle [m]
+P_B_PH = _slot("body.payload_height_m")  # payload height [m]
 # environment envelope (limits.check_environment; not used by the kernel)
-P_LIM_PAYLOAD = 86  # maximum payload [kg]
-P_LIM_SLOPE = 87  # maximum |slope| [rad]
-NP = 88
+P_LIM_PAYLOAD = _slot("body.max_payload_kg")  # maximum payload [kg]
+P_LIM_SLOPE = _slot("body.max_slope_rad")  # maximum |slope| [rad]
+# derived by packing.pack
+P_E_ETA0 = next(_derived)  # indicated efficiency at the best speed (from the BSFC minimum)
+P_H_KLP = next(_derived)  # pump internal (cross-port) leakage [m^3/(s Pa)]
+P_H_KEP = next(_derived)  # pump external (case) leakage per line [m^3/(s Pa)]
+P_H_KLM = next(_derived)  # motor internal leakage [m^3/(s Pa)]
+P_H_KEM = next(_derived)  # motor external leakage per line [m^3/(s Pa)]
+P_H_CFP = next(_derived)  # pump pressure-proportional friction [1] (T = c D_max |dp|)
+P_H_CVP = next(_derived)  # pump viscous friction [N m s]
+P_H_T0P = next(_derived)  # pump constant friction [N m]
+P_H_CFM = next(_derived)  # the same for the motor
+P_H_CVM = next(_derived)
+P_H_T0M = next(_derived)
+P_PB_RATE_ON = next(_derived)  # park brake engage rate: holding torque / engage time [N m/s]
+P_PB_RATE_OFF = next(_derived)  # release rate: holding torque / release time [N m/s]
+NP = next(_derived)
 
 # ---------------------------------------------------------------- auxiliary outputs y
 Y_TID = 0  # engine net torque [N m]

@@ -1,610 +1,285 @@
-"""Plant parameters: schema, defaults (thesis Table A.1), validation and packing to SI.
+"""Plant parameters: the one schema (defaults of thesis Table A.1), validation, files.
 
 The parameter file is a ROS 2 parameter YAML (``plant_node: ros__parameters: ...``) so that the
 plant node loads the very same file as the offline library. Keys are grouped like the thesis'
 masked Simulink blocks (engine, hst, actuators, gearbox, differential, wheels, body, sim). Each
-key carries its unit in its name (``_rpm``, ``_bar``, ``_cc``, ...); inside the library every
-value is converted to SI once, here.
+key carries its unit in its name (``_rpm``, ``_bar``, ``_cc``, ...): the unit and the factor to
+SI of every parameter follow from that suffix (``UNITS``). Everything else is derived from
+:data:`SCHEMA` (an ``mwm_common.schema.Schema``): the kernel's parameter slots
+(``layout.P_*``, in schema order), the packed SI vector (``packing.pack``), the shipped
+``config/plant.yaml`` and the README table (both generated, ``ros2_ws/gen_docs.py``), the
+plant node's ROS declarations. Adding a parameter is one entry below (and, where the kernel
+uses it, its ``layout`` name and the kernel code).
 
-Errors: an unknown key, a missing key, a non-numeric value or a value out of its range raises
-:class:`ParameterError` whose message names the key.
+Errors: an unknown key, a missing key, a non-numeric value, a value out of its range or values
+that contradict each other raise :class:`ParameterError` whose message names the key.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import yaml
+from mwm_common.schema import Param, ParameterError, Schema, find_section, flatten, parse_yaml
 
-from . import layout as L
-from .engine import friction_torque, full_load_torque, indicated_efficiency
+__all__ = ["ParameterError", "SCHEMA", "load_file", "load_params", "to_yaml", "validate"]
 
-RPM = 2.0 * math.pi / 60.0
+RAD_PER_S_PER_RPM = 2.0 * math.pi / 60.0
 BAR = 1.0e5
 CC_REV = 1.0e-6 / (2.0 * math.pi)  # cm^3/rev -> m^3/rad
 LPM_BAR = 1.0e-3 / 60.0 / 1.0e5  # (l/min)/bar -> m^3/(s Pa)
 
 NODE_NAME = "plant_node"
 
+# key suffix -> (unit, factor to SI); the longest matching suffix applies, none = [1]
+UNITS: dict[str, tuple[str, float]] = {
+    "_s": ("s", 1.0),
+    "_kw": ("kW", 1e3),
+    "_rpm": ("rpm", RAD_PER_S_PER_RPM),
+    "_kgm2": ("kg m^2", 1.0),
+    "_pct": ("%", 0.01),
+    "_g_kwh": ("g/kWh", 1e-3 / 3.6e6),
+    "_mj_kg": ("MJ/kg", 1e6),
+    "_kg_l": ("kg/l", 1e3),
+    "_cc": ("cm^3/rev", CC_REV),
+    "_bar": ("bar", BAR),
+    "_l": ("l", 1e-3),
+    "_lpm_bar": ("(l/min)/bar", LPM_BAR),
+    "_rad_s": ("rad/s", 1.0),
+    "_ma": ("mA", 1e-3),
+    "_per_s": ("1/s", 1.0),
+    "_nm": ("N m", 1.0),
+    "_m": ("m", 1.0),
+    "_kg": ("kg", 1.0),
+    "_m2": ("m^2", 1.0),
+    "_kg_m3": ("kg/m^3", 1.0),
+    "_m_s2": ("m/s^2", 1.0),
+    "_rad": ("rad", 1.0),
+}
 
-class ParameterError(ValueError):
-    """A plant parameter file or value is invalid; the message names the key."""
+
+def unit_of(key: str) -> tuple[str, float]:
+    """(unit, factor to SI) of a key from its suffix: 'engine.max_power_kw' -> ('kW', 1000.0)."""
+    suffixes = [s for s in UNITS if key.endswith(s)]
+    return UNITS[max(suffixes, key=len)] if suffixes else ("", 1.0)
 
 
-@dataclass(frozen=True)
-class Spec:
-    key: str  # "group.name"
-    default: float
-    lo: float
-    hi: float
-    scale: float  # multiply to get SI
-    doc: str
+# The schema, in the order of the parameter file, one row per parameter: its name within the
+# group, default, allowed range, source and description (continued on indented lines). The unit
+# is in the name (UNITS). Sources: [A.1] thesis Table A.1, [T5.1]/[T5.2] thesis Tables 5.1/5.2,
+# [cat] Sauer-Danfoss H1/S51 catalogue values quoted in the thesis, [est] our estimate (the
+# thesis gives none; see README "Parameters"). Groups: "[group] title", as the thesis' blocks.
+_TABLE = """
+# name                           value min    max    src      description
+[sim] simulation
+step_s                           0.001 0.0001 0.005  [est]    fixed integration step
+[engine] diesel engine (thesis 4.3, Table A.1, mask Fig. 4.7)
+max_power_kw                     75    5      1000   [A.1]    maximum power at rated speed
+max_speed_rpm                    2400  1000   5000   [A.1]    rated = maximum speed n_max
+idle_speed_rpm                   850   300    1500   [A.1]    idle speed n_idl
+min_speed_rpm                    650   200    1200   [A.1]    minimum speed; below it the engine
+                                                              stalls
+peak_torque_speed_rpm            1600  800    3000   [est]    speed of the torque peak
+torque_rise                      0.155 0      0.6    [est]    T_peak/T_rated - 1; <= 0.166 keeps the
+                                                              power peak at rated speed
+overspeed_rpm                    2800  1000   8000   [est]    engine speed above which diagnostics
+                                                              report overspeed (rated + about 15 %)
+inertia_kgm2                     1     0.05   20     [A.1]    engine + pump rotating inertia J_CE
+rack_time_constant_s             0.1   0.001  2      [A.1]    fuel rack delay t_fr, eq. 4.7
+brake_power_max_pct              60    0      100    [A.1]    shuffle (braking) power at max speed,
+                                                              % of P_max
+brake_power_min_pct              10    0      100    [A.1]    shuffle power at min speed, % of P_max
+friction_power_max_pct           19    0      100    [est]    friction power while firing at max
+                                                              speed, % of P_max (FMEP 1.6 bar)
+friction_power_min_pct           3.5   0      100    [est]    friction power while firing at min
+                                                              speed, % of P_max (FMEP 1.1 bar)
+bsfc_min_g_kwh                   210   150    400    [A.1]    minimum specific fuel consumption
+bsfc_best_speed_rpm              1500  600    4000   [est]    speed of best indicated efficiency
+bsfc_speed_falloff               0.5   0      3      [est]    indicated efficiency fall-off: 1 -
+                                                              k((n-n_best)/n_max)^2
+fuel_lhv_mj_kg                   42.7  30     50     [est]    diesel lower heating value (EN 590)
+fuel_density_kg_l                0.835 0.7    1      [est]    diesel density (EN 590: 0.820-0.845)
+governor_demand_low_rpm          850   300    5000   [est]    allowed-speed-difference map point 1
+                                                              (Fig. 4.4)
+governor_demand_mid_rpm          1600  300    5000   [est]    map point 2
+governor_demand_high_rpm         2400  300    5000   [est]    map point 3
+governor_allowed_low_rpm         60    5      600    [est]    allowed speed difference e_alw at
+                                                              point 1
+governor_allowed_mid_rpm         90    5      600    [est]    e_alw at point 2
+governor_allowed_high_rpm        120   5      600    [est]    e_alw at point 3
+[hst] hydrostatic transmission (thesis 4.4)
+pump_displacement_cc             78    5      500    [cat]    H1 pump maximum displacement
+motor_displacement_cc            110   5      500    [cat]    S51 motor maximum displacement
+motor_min_ratio                  0.4   0.05   1      [est]    motor minimum-displacement stop,
+                                                              fraction of max
+pump_max_speed_rpm               3400  500    10000  [est]    pump maximum speed, H1 078 class (data
+                                                              sheet figure as recalled, not checked)
+motor_max_speed_rpm              5000  500    10000  [est]    motor maximum speed at reduced
+                                                              displacement, S51 110 class
+bulk_modulus_bar                 12000 1000   20000  [est]    effective bulk modulus of oil + hoses
+line_volume_l                    1     0.05   20     [est]    oil volume of each loop line A, B
+charge_pressure_bar              25    5      50     [cat]    charge pressure
+charge_pump_cc                   17    0      100    [cat]    charge pump displacement
+charge_pump_efficiency           0.8   0.1    1      [est]    charge pump total efficiency
+check_valve_conductance_lpm_bar  50    1      1000   [est]    charge check valve conductance
+relief_pressure_bar              420   100    500    [cat]    high-pressure relief setting,
+                                                              differential
+relief_conductance_lpm_bar       30    0.5    200    [est]    relief conductance above cracking
+rated_pressure_bar               300   50     500    [est]    rating point pressure of the
+                                                              efficiencies below
+rated_speed_rpm                  2000  500    5000   [est]    rating point speed of the efficiencies
+                                                              below
+pump_volumetric_efficiency       0.97  0.7    1      [est]    pump eta_v at the rating point (eq.
+                                                              4.12)
+pump_mh_efficiency               0.95  0.7    1      [est]    pump eta_mh at the rating point (eq.
+                                                              4.11)
+motor_volumetric_efficiency      0.97  0.7    1      [est]    motor eta_v at the rating point (eq.
+                                                              4.16)
+motor_mh_efficiency              0.95  0.7    1      [cat]    motor eta_mh, thesis range 0.93-0.98
+                                                              (eq. 3.8)
+internal_leak_share              0.7   0      1      [est]    share of the volumetric loss that is
+                                                              cross-port leakage
+pressure_friction_share          0.6   0      1      [est]    share of the torque loss proportional
+                                                              to pressure
+viscous_friction_share           0.3   0      1      [est]    share of the torque loss proportional
+                                                              to speed
+friction_speed_scale_rad_s       0.5   0.01   20     [est]    smoothing of the friction sign near
+                                                              zero speed
+[actuators] displacement actuators (thesis 5.4, 5.5)
+edc_threshold_current_ma         350   0      2000   [T5.1]   EDC threshold current
+edc_end_current_ma               820   0      2000   [T5.1]   EDC end current (full displacement)
+edc_max_current_ma               920   0      2000   [T5.1]   EDC maximum current
+edc_time_constant_s              0.15  0.001  5      [est]    swashplate servo time constant
+edc_rate_limit_per_s             2     0.05   100    [est]    swashplate rate limit, full strokes
+                                                              per second
+d8_start_current_ma              320   0      2000   [T5.2]   D8 start current (maximum
+                                                              displacement)
+d8_end_current_ma                594   0      2000   [T5.2]   D8 end current (minimum displacement)
+d8_max_current_ma                750   0      2000   [T5.2]   D8 maximum current
+d8_time_constant_s               0.2   0.001  5      [est]    bent-axis servo time constant
+d8_rate_limit_per_s              1.5   0.05   100    [est]    bent-axis rate limit
+pcor_start_pressure_bar          330   110    370    [cat]    PCOR start pressure, settable 110-370
+                                                              bar
+pcor_band_bar                    15    1      100    [est]    pressure rise over which PCOR drives
+                                                              the motor to max
+[gearbox] gearbox (thesis 4.5)
+ratio_1                          3.5   0.5    20     [A.1]    first gear ratio
+ratio_2                          1     0.2    20     [A.1]    second gear ratio
+efficiency                       0.9   0.5    1      [A.1]    gearbox efficiency, driving and
+                                                              braking
+neutral_time_s                   0.2   0      5      [est]    torque interruption before
+                                                              synchronising
+synchroniser_torque_nm           400   1      5000   [est]    synchroniser friction torque at the
+                                                              input
+input_inertia_kgm2               0.05  0.001  5      [est]    motor + gearbox input inertia
+[differential] central differential (thesis 4.6)
+final_ratio                      20    1      100    [A.1]    central differential (final) ratio
+efficiency                       0.9   0.5    1      [A.1]    differential efficiency
+front_torque_share               0.5   0.05   0.95   [A.1]    front share of the torque, open mode
+lock_speed_tolerance_rad_s       0.5   0.001  50     [est]    axle speed difference below which the
+                                                              lock engages
+[wheels] wheels / axles (thesis 4.7), one equivalent wheel per axle
+radius_m                         0.5   0.1    2      [A.1]    wheel radius r_w
+inertia_kgm2                     100   1      2000   [A.1]    wheel/axle moment of inertia, per axle
+relaxation_length_m              0.3   0.02   3      [est]    longitudinal relaxation length of the
+                                                              tyre
+deflection_damping_ratio         0.7   0      3      [est]    damping of the tyre deflection,
+                                                              fraction of critical
+max_brake_torque_nm              20000 100    200000 [est]    largest accepted service brake torque
+                                                              per axle
+park_brake_torque_nm             20000 0      200000 [est]    park brake (spring-applied,
+                                                              hydraulically released) holding torque
+                                                              per axle; holds the maximum mass on
+                                                              the maximum slope on one axle alone
+                                                              (README)
+park_brake_engage_time_s         0.5   0.01   10     [est]    park brake: time from release pressure
+                                                              off to the full holding torque
+park_brake_release_time_s        0.3   0.01   10     [est]    park brake: time from release pressure
+                                                              on to zero torque
+[body] vehicle body (thesis 4.8)
+mass_kg                          7000  500    100000 [A.1]    vehicle mass m_CoG
+cog_to_front_axle_m              1.5   0.1    10     [A.1]    l_F
+cog_to_rear_axle_m               1.5   0.1    10     [A.1]    l_R
+cog_height_m                     0.7   0.1    5      [A.1]    h_CoG
+drag_coefficient                 0.9   0      3      [A.1]    C_X
+frontal_area_m2                  5     0      50     [A.1]    S_X
+air_density_kg_m3                1.2   0.5    1.5    [est]    rho_A
+gravity_m_s2                     9.81  9.7    9.9    [thesis] g
+payload_ahead_of_front_axle_m    1     -10    10     [est]    payload CoG ahead of the front axle
+                                                              (forks)
+payload_height_m                 1     0      10     [est]    payload CoG height
+max_payload_kg                   2500  0      100000 [est]    largest accepted payload: rated load
+                                                              of the thesis' GTH-5519 (5,500 lb, its
+                                                              name)
+max_slope_rad                    0.4   0      0.6    [est]    largest accepted |slope| (42 %, a
+                                                              telehandler's gradeability class)
+"""
+
+START_UP_ONLY = ("sim.step_s",)
+"""Parameters that cannot change at run time (read-only on plant_node)."""
 
 
-def _s(key: str, default: float, lo: float, hi: float, scale: float, doc: str) -> Spec:
-    return Spec(key, float(default), float(lo), float(hi), float(scale), doc)
+def _parse(table: str) -> tuple[list[Param], dict[str, str]]:
+    rows: list[list[str]] = []
+    titles: dict[str, str] = {}
+    group = ""
+    for line in table.splitlines():
+        if not line.strip() or line.startswith("#"):
+            continue
+        if line.startswith("["):
+            group, _, titles[group] = line[1:].partition("] ")
+        elif line[0].isspace():
+            rows[-1][-1] += " " + line.strip()
+        else:
+            name, *fields = line.split(None, 5)
+            rows.append([f"{group}.{name}", *fields])
+    params = []
+    for key, default, lo, hi, source, doc in rows:
+        unit, scale = unit_of(key)
+        params.append(
+            Param(
+                key,
+                float(default),
+                doc,
+                unit,
+                float(lo),
+                float(hi),
+                read_only=key in START_UP_ONLY,
+                source=source,
+                scale=scale,
+            )
+        )
+    return params, titles
 
 
-# The schema. Sources: [A.1] thesis Table A.1, [T5.1]/[T5.2] thesis Tables 5.1/5.2,
-# [cat] Sauer-Danfoss H1/S51 catalogue values quoted in the thesis, [est] our estimate
-# (the thesis gives none; see README "Parameters").
-SCHEMA: tuple[Spec, ...] = (
-    _s("sim.step_s", 0.001, 1e-4, 0.005, 1.0, "fixed integration step [s] [est]"),
-    # --- diesel engine (thesis 4.3, Table A.1, mask Fig. 4.7)
-    _s("engine.max_power_kw", 75.0, 5.0, 1000.0, 1e3, "maximum power at rated speed [A.1]"),
-    _s("engine.max_speed_rpm", 2400.0, 1000.0, 5000.0, RPM, "rated = maximum speed n_max [A.1]"),
-    _s("engine.idle_speed_rpm", 850.0, 300.0, 1500.0, RPM, "idle speed n_idl [A.1]"),
-    _s(
-        "engine.min_speed_rpm",
-        650.0,
-        200.0,
-        1200.0,
-        RPM,
-        "minimum speed; below it the engine stalls [A.1]",
-    ),
-    _s(
-        "engine.peak_torque_speed_rpm", 1600.0, 800.0, 3000.0, RPM, "speed of the torque peak [est]"
-    ),
-    _s(
-        "engine.torque_rise",
-        0.155,
-        0.0,
-        0.6,
-        1.0,
-        "T_peak/T_rated - 1; <= 0.166 keeps the power peak at rated speed [est]",
-    ),
-    _s(
-        "engine.overspeed_rpm",
-        2800.0,
-        1000.0,
-        8000.0,
-        RPM,
-        "engine speed above which diagnostics report overspeed (rated + about 15 %) [est]",
-    ),
-    _s("engine.inertia_kgm2", 1.0, 0.05, 20.0, 1.0, "engine + pump rotating inertia J_CE [A.1]"),
-    _s("engine.rack_time_constant_s", 0.1, 0.001, 2.0, 1.0, "fuel rack delay t_fr, eq. 4.7 [A.1]"),
-    _s(
-        "engine.brake_power_max_pct",
-        60.0,
-        0.0,
-        100.0,
-        0.01,
-        "shuffle (braking) power at max speed, % of P_max [A.1]",
-    ),
-    _s(
-        "engine.brake_power_min_pct",
-        10.0,
-        0.0,
-        100.0,
-        0.01,
-        "shuffle power at min speed, % of P_max [A.1]",
-    ),
-    _s(
-        "engine.friction_power_max_pct",
-        19.0,
-        0.0,
-        100.0,
-        0.01,
-        "friction power while firing at max speed, % of P_max (FMEP 1.6 bar) [est]",
-    ),
-    _s(
-        "engine.friction_power_min_pct",
-        3.5,
-        0.0,
-        100.0,
-        0.01,
-        "friction power while firing at min speed, % of P_max (FMEP 1.1 bar) [est]",
-    ),
-    _s(
-        "engine.bsfc_min_g_kwh",
-        210.0,
-        150.0,
-        400.0,
-        1e-3 / 3.6e6,
-        "minimum specific fuel consumption [A.1]",
-    ),
-    _s(
-        "engine.bsfc_best_speed_rpm",
-        1500.0,
-        600.0,
-        4000.0,
-        RPM,
-        "speed of best indicated efficiency [est]",
-    ),
-    _s(
-        "engine.bsfc_speed_falloff",
-        0.5,
-        0.0,
-        3.0,
-        1.0,
-        "indicated efficiency fall-off: 1 - k((n-n_best)/n_max)^2 [est]",
-    ),
-    _s("engine.fuel_lhv_mj_kg", 42.7, 30.0, 50.0, 1e6, "diesel lower heating value (EN 590) [est]"),
-    _s(
-        "engine.fuel_density_kg_l",
-        0.835,
-        0.7,
-        1.0,
-        1e3,
-        "diesel density (EN 590: 0.820-0.845) [est]",
-    ),
-    _s(
-        "engine.governor_demand_low_rpm",
-        850.0,
-        300.0,
-        5000.0,
-        RPM,
-        "allowed-speed-difference map point 1 (Fig. 4.4) [est]",
-    ),
-    _s("engine.governor_demand_mid_rpm", 1600.0, 300.0, 5000.0, RPM, "map point 2 [est]"),
-    _s("engine.governor_demand_high_rpm", 2400.0, 300.0, 5000.0, RPM, "map point 3 [est]"),
-    _s(
-        "engine.governor_allowed_low_rpm",
-        60.0,
-        5.0,
-        600.0,
-        RPM,
-        "allowed speed difference e_alw at point 1 [est]",
-    ),
-    _s("engine.governor_allowed_mid_rpm", 90.0, 5.0, 600.0, RPM, "e_alw at point 2 [est]"),
-    _s("engine.governor_allowed_high_rpm", 120.0, 5.0, 600.0, RPM, "e_alw at point 3 [est]"),
-    # --- hydrostatic transmission (thesis 4.4)
-    _s("hst.pump_displacement_cc", 78.0, 5.0, 500.0, CC_REV, "H1 pump maximum displacement [cat]"),
-    _s(
-        "hst.motor_displacement_cc",
-        110.0,
-        5.0,
-        500.0,
-        CC_REV,
-        "S51 motor maximum displacement [cat]",
-    ),
-    _s(
-        "hst.motor_min_ratio",
-        0.4,
-        0.05,
-        1.0,
-        1.0,
-        "motor minimum-displacement stop, fraction of max [est]",
-    ),
-    _s(
-        "hst.pump_max_speed_rpm",
-        3400.0,
-        500.0,
-        10000.0,
-        RPM,
-        "pump maximum speed, H1 078 class (data sheet figure as recalled, not checked) [est]",
-    ),
-    _s(
-        "hst.motor_max_speed_rpm",
-        5000.0,
-        500.0,
-        10000.0,
-        RPM,
-        "motor maximum speed at reduced displacement, S51 110 class [est]",
-    ),
-    _s(
-        "hst.bulk_modulus_bar",
-        12000.0,
-        1000.0,
-        20000.0,
-        BAR,
-        "effective bulk modulus of oil + hoses [est]",
-    ),
-    _s("hst.line_volume_l", 1.0, 0.05, 20.0, 1e-3, "oil volume of each loop line A, B [est]"),
-    _s("hst.charge_pressure_bar", 25.0, 5.0, 50.0, BAR, "charge pressure [cat]"),
-    _s("hst.charge_pump_cc", 17.0, 0.0, 100.0, CC_REV, "charge pump displacement [cat]"),
-    _s("hst.charge_pump_efficiency", 0.8, 0.1, 1.0, 1.0, "charge pump total efficiency [est]"),
-    _s(
-        "hst.check_valve_conductance_lpm_bar",
-        50.0,
-        1.0,
-        1000.0,
-        LPM_BAR,
-        "charge check valve conductance [est]",
-    ),
-    _s(
-        "hst.relief_pressure_bar",
-        420.0,
-        100.0,
-        500.0,
-        BAR,
-        "high-pressure relief setting, differential [cat]",
-    ),
-    _s(
-        "hst.relief_conductance_lpm_bar",
-        30.0,
-        0.5,
-        200.0,
-        LPM_BAR,
-        "relief conductance above cracking [est]",
-    ),
-    _s(
-        "hst.rated_pressure_bar",
-        300.0,
-        50.0,
-        500.0,
-        BAR,
-        "rating point pressure of the efficiencies below [est]",
-    ),
-    _s(
-        "hst.rated_speed_rpm",
-        2000.0,
-        500.0,
-        5000.0,
-        RPM,
-        "rating point speed of the efficiencies below [est]",
-    ),
-    _s(
-        "hst.pump_volumetric_efficiency",
-        0.97,
-        0.7,
-        1.0,
-        1.0,
-        "pump eta_v at the rating point (eq. 4.12) [est]",
-    ),
-    _s(
-        "hst.pump_mh_efficiency",
-        0.95,
-        0.7,
-        1.0,
-        1.0,
-        "pump eta_mh at the rating point (eq. 4.11) [est]",
-    ),
-    _s(
-        "hst.motor_volumetric_efficiency",
-        0.97,
-        0.7,
-        1.0,
-        1.0,
-        "motor eta_v at the rating point (eq. 4.16) [est]",
-    ),
-    _s(
-        "hst.motor_mh_efficiency",
-        0.95,
-        0.7,
-        1.0,
-        1.0,
-        "motor eta_mh, thesis range 0.93-0.98 (eq. 3.8) [cat]",
-    ),
-    _s(
-        "hst.internal_leak_share",
-        0.7,
-        0.0,
-        1.0,
-        1.0,
-        "share of the volumetric loss that is cross-port leakage [est]",
-    ),
-    _s(
-        "hst.pressure_friction_share",
-        0.6,
-        0.0,
-        1.0,
-        1.0,
-        "share of the torque loss proportional to pressure [est]",
-    ),
-    _s(
-        "hst.viscous_friction_share",
-        0.3,
-        0.0,
-        1.0,
-        1.0,
-        "share of the torque loss proportional to speed [est]",
-    ),
-    _s(
-        "hst.friction_speed_scale_rad_s",
-        0.5,
-        0.01,
-        20.0,
-        1.0,
-        "smoothing of the friction sign near zero speed [est]",
-    ),
-    # --- displacement actuators (thesis 5.4, 5.5)
-    _s(
-        "actuators.edc_threshold_current_ma",
-        350.0,
-        0.0,
-        2000.0,
-        1e-3,
-        "EDC threshold current [T5.1]",
-    ),
-    _s(
-        "actuators.edc_end_current_ma",
-        820.0,
-        0.0,
-        2000.0,
-        1e-3,
-        "EDC end current (full displacement) [T5.1]",
-    ),
-    _s("actuators.edc_max_current_ma", 920.0, 0.0, 2000.0, 1e-3, "EDC maximum current [T5.1]"),
-    _s(
-        "actuators.edc_time_constant_s",
-        0.15,
-        0.001,
-        5.0,
-        1.0,
-        "swashplate servo time constant [est]",
-    ),
-    _s(
-        "actuators.edc_rate_limit_per_s",
-        2.0,
-        0.05,
-        100.0,
-        1.0,
-        "swashplate rate limit, full strokes per second [est]",
-    ),
-    _s(
-        "actuators.d8_start_current_ma",
-        320.0,
-        0.0,
-        2000.0,
-        1e-3,
-        "D8 start current (maximum displacement) [T5.2]",
-    ),
-    _s(
-        "actuators.d8_end_current_ma",
-        594.0,
-        0.0,
-        2000.0,
-        1e-3,
-        "D8 end current (minimum displacement) [T5.2]",
-    ),
-    _s("actuators.d8_max_current_ma", 750.0, 0.0, 2000.0, 1e-3, "D8 maximum current [T5.2]"),
-    _s("actuators.d8_time_constant_s", 0.2, 0.001, 5.0, 1.0, "bent-axis servo time constant [est]"),
-    _s("actuators.d8_rate_limit_per_s", 1.5, 0.05, 100.0, 1.0, "bent-axis rate limit [est]"),
-    _s(
-        "actuators.pcor_start_pressure_bar",
-        330.0,
-        110.0,
-        370.0,
-        BAR,
-        "PCOR start pressure, settable 110-370 bar [cat]",
-    ),
-    _s(
-        "actuators.pcor_band_bar",
-        15.0,
-        1.0,
-        100.0,
-        BAR,
-        "pressure rise over which PCOR drives the motor to max [est]",
-    ),
-    # --- gearbox (thesis 4.5) and central differential (4.6)
-    _s("gearbox.ratio_1", 3.5, 0.5, 20.0, 1.0, "first gear ratio [A.1]"),
-    _s("gearbox.ratio_2", 1.0, 0.2, 20.0, 1.0, "second gear ratio [A.1]"),
-    _s("gearbox.efficiency", 0.9, 0.5, 1.0, 1.0, "gearbox efficiency, driving and braking [A.1]"),
-    _s(
-        "gearbox.neutral_time_s",
-        0.2,
-        0.0,
-        5.0,
-        1.0,
-        "torque interruption before synchronising [est]",
-    ),
-    _s(
-        "gearbox.synchroniser_torque_nm",
-        400.0,
-        1.0,
-        5000.0,
-        1.0,
-        "synchroniser friction torque at the input [est]",
-    ),
-    _s("gearbox.input_inertia_kgm2", 0.05, 0.001, 5.0, 1.0, "motor + gearbox input inertia [est]"),
-    _s(
-        "differential.final_ratio",
-        20.0,
-        1.0,
-        100.0,
-        1.0,
-        "central differential (final) ratio [A.1]",
-    ),
-    _s("differential.efficiency", 0.9, 0.5, 1.0, 1.0, "differential efficiency [A.1]"),
-    _s(
-        "differential.front_torque_share",
-        0.5,
-        0.05,
-        0.95,
-        1.0,
-        "front share of the torque, open mode [A.1]",
-    ),
-    _s(
-        "differential.lock_speed_tolerance_rad_s",
-        0.5,
-        0.001,
-        50.0,
-        1.0,
-        "axle speed difference below which the lock engages [est]",
-    ),
-    # --- wheels / axles (thesis 4.7), one equivalent wheel per axle
-    _s("wheels.radius_m", 0.5, 0.1, 2.0, 1.0, "wheel radius r_w [A.1]"),
-    _s(
-        "wheels.inertia_kgm2",
-        100.0,
-        1.0,
-        2000.0,
-        1.0,
-        "wheel/axle moment of inertia, per axle [A.1]",
-    ),
-    _s(
-        "wheels.relaxation_length_m",
-        0.3,
-        0.02,
-        3.0,
-        1.0,
-        "longitudinal relaxation length of the tyre [est]",
-    ),
-    _s(
-        "wheels.deflection_damping_ratio",
-        0.7,
-        0.0,
-        3.0,
-        1.0,
-        "damping of the tyre deflection, fraction of critical [est]",
-    ),
-    _s(
-        "wheels.max_brake_torque_nm",
-        20000.0,
-        100.0,
-        200000.0,
-        1.0,
-        "largest accepted service brake torque per axle [est]",
-    ),
-    _s(
-        "wheels.park_brake_torque_nm",
-        20000.0,
-        0.0,
-        200000.0,
-        1.0,
-        "park brake (spring-applied, hydraulically released) holding torque per axle; holds"
-        " the maximum mass on the maximum slope on one axle alone (README) [est]",
-    ),
-    _s(
-        "wheels.park_brake_engage_time_s",
-        0.5,
-        0.01,
-        10.0,
-        1.0,
-        "park brake: time from release pressure off to the full holding torque [est]",
-    ),
-    _s(
-        "wheels.park_brake_release_time_s",
-        0.3,
-        0.01,
-        10.0,
-        1.0,
-        "park brake: time from release pressure on to zero torque [est]",
-    ),
-    # --- vehicle body (thesis 4.8)
-    _s("body.mass_kg", 7000.0, 500.0, 100000.0, 1.0, "vehicle mass m_CoG [A.1]"),
-    _s("body.cog_to_front_axle_m", 1.5, 0.1, 10.0, 1.0, "l_F [A.1]"),
-    _s("body.cog_to_rear_axle_m", 1.5, 0.1, 10.0, 1.0, "l_R [A.1]"),
-    _s("body.cog_height_m", 0.7, 0.1, 5.0, 1.0, "h_CoG [A.1]"),
-    _s("body.drag_coefficient", 0.9, 0.0, 3.0, 1.0, "C_X [A.1]"),
-    _s("body.frontal_area_m2", 5.0, 0.0, 50.0, 1.0, "S_X [A.1]"),
-    _s("body.air_density_kg_m3", 1.2, 0.5, 1.5, 1.0, "rho_A [est]"),
-    _s("body.gravity_m_s2", 9.81, 9.7, 9.9, 1.0, "g [thesis]"),
-    _s(
-        "body.payload_ahead_of_front_axle_m",
-        1.0,
-        -10.0,
-        10.0,
-        1.0,
-        "payload CoG ahead of the front axle (forks) [est]",
-    ),
-    _s("body.payload_height_m", 1.0, 0.0, 10.0, 1.0, "payload CoG height [est]"),
-    _s(
-        "body.max_payload_kg",
-        2500.0,
-        0.0,
-        100000.0,
-        1.0,
-        "largest accepted payload: rated load of the thesis' GTH-5519 (5,500 lb, its name) [est]",
-    ),
-    _s(
-        "body.max_slope_rad",
-        0.4,
-        0.0,
-        0.6,
-        1.0,
-        "largest accepted |slope| (42 %, a telehandler's gradeability class) [est]",
-    ),
+_PARAMS, GROUP_TITLES = _parse(_TABLE)
+SCHEMA = Schema(
+    NODE_NAME,
+    _PARAMS,
+    title="physics parameters of the emulated telehandler (thesis Table A.1 defaults)",
 )
-
-SPECS: dict[str, Spec] = {s.key: s for s in SCHEMA}
-GROUPS: tuple[str, ...] = tuple(dict.fromkeys(s.key.split(".")[0] for s in SCHEMA))
 
 
 def defaults() -> dict[str, float]:
     """Default parameter values (engineering units as in the YAML keys)."""
-    return {s.key: s.default for s in SCHEMA}
+    return SCHEMA.defaults()
 
 
 def default_params_path() -> Path:
-    """Path of the packaged default parameter file ``plant.yaml``."""
+    """Path of the packaged default parameter file ``plant.yaml`` (generated from SCHEMA)."""
     return Path(str(resources.files("mwm_plant") / "config" / "plant.yaml"))
-
-
-def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in tree.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-def _section(doc: Any, source: str) -> Mapping[str, Any]:
-    if not isinstance(doc, Mapping):
-        raise ParameterError(f"{source}: expected a mapping at the top level")
-    if NODE_NAME in doc or "/**" in doc:
-        node = doc.get(NODE_NAME, doc.get("/**"))
-        if not isinstance(node, Mapping) or "ros__parameters" not in node:
-            raise ParameterError(f"{source}: '{NODE_NAME}' needs a 'ros__parameters' mapping")
-        sect = node["ros__parameters"]
-    else:
-        sect = doc.get("ros__parameters", doc)
-    if not isinstance(sect, Mapping):
-        raise ParameterError(f"{source}: 'ros__parameters' must be a mapping")
-    return sect
 
 
 def validate(
     values: Mapping[str, Any], *, require_all: bool = True, source: str = "parameters"
 ) -> dict[str, float]:
-    """Check names, types and ranges; return a complete dict of floats.
-
-    Keys of the ``node`` group (the ROS node's own settings) are passed over.
-    """
-    out = defaults()
-    seen: set[str] = set()
-    for key, raw in values.items():
-        if key.split(".")[0] == "node":
-            continue
-        spec = SPECS.get(key)
-        if spec is None:
-            raise ParameterError(f"{source}: unknown parameter '{key}'")
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            raise ParameterError(f"{source}: parameter '{key}' must be a number, got {raw!r}")
-        val = float(raw)
-        if not math.isfinite(val) or not (spec.lo <= val <= spec.hi):
-            raise ParameterError(
-                f"{source}: parameter '{key}' = {val} is out of range [{spec.lo}, {spec.hi}]"
-            )
-        out[key] = val
-        seen.add(key)
-    if require_all:
-        missing = [s.key for s in SCHEMA if s.key not in seen]
-        if missing:
-            raise ParameterError(
-                f"{source}: missing parameter '{missing[0]}'"
-                + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else "")
-            )
+    """Check names, types, ranges and consistency; return a complete dict of floats (the
+    defaults where ``values`` has no key). Keys of a ``node`` group are passed over."""
+    own = {k: v for k, v in values.items() if k.split(".")[0] != "node"}
+    out = SCHEMA.validate(own, source=source, require_all=require_all)
     _check_consistency(out, source)
     return out
 
@@ -613,34 +288,26 @@ def _check_consistency(v: Mapping[str, float], source: str) -> None:
     def bad(key: str, why: str) -> None:
         raise ParameterError(f"{source}: parameter '{key}' {why}")
 
-    if not v["engine.min_speed_rpm"] < v["engine.idle_speed_rpm"] < v["engine.max_speed_rpm"]:
+    def increasing(*keys: str) -> bool:
+        return all(v[a] < v[b] for a, b in zip(keys, keys[1:], strict=False))
+
+    if not increasing("engine.min_speed_rpm", "engine.idle_speed_rpm", "engine.max_speed_rpm"):
         bad(
             "engine.idle_speed_rpm",
             "must lie between engine.min_speed_rpm and engine.max_speed_rpm",
         )
-    if (
-        not v["engine.min_speed_rpm"]
-        < v["engine.peak_torque_speed_rpm"]
-        < v["engine.max_speed_rpm"]
+    if not increasing(
+        "engine.min_speed_rpm", "engine.peak_torque_speed_rpm", "engine.max_speed_rpm"
     ):
         bad("engine.peak_torque_speed_rpm", "must lie between the minimum and maximum speed")
-    g = [v[f"engine.governor_demand_{s}_rpm"] for s in ("low", "mid", "high")]
-    if not g[0] < g[1] < g[2]:
+    if not increasing(*(f"engine.governor_demand_{s}_rpm" for s in ("low", "mid", "high"))):
         bad(
             "engine.governor_demand_mid_rpm", "governor map speeds must increase (low < mid < high)"
         )
-    if (
-        not v["actuators.edc_threshold_current_ma"]
-        < v["actuators.edc_end_current_ma"]
-        <= v["actuators.edc_max_current_ma"]
-    ):
-        bad("actuators.edc_end_current_ma", "needs threshold < end <= max current")
-    if (
-        not v["actuators.d8_start_current_ma"]
-        < v["actuators.d8_end_current_ma"]
-        <= v["actuators.d8_max_current_ma"]
-    ):
-        bad("actuators.d8_end_current_ma", "needs start < end <= max current")
+    for unit, first in (("edc", "threshold"), ("d8", "start")):
+        a = f"actuators.{unit}_"
+        if not v[f"{a}{first}_current_ma"] < v[f"{a}end_current_ma"] <= v[f"{a}max_current_ma"]:
+            bad(f"{a}end_current_ma", f"needs {first} < end <= max current")
     for end in ("min", "max"):
         if v[f"engine.friction_power_{end}_pct"] > v[f"engine.brake_power_{end}_pct"]:
             bad(
@@ -654,24 +321,26 @@ def _check_consistency(v: Mapping[str, float], source: str) -> None:
 
 
 def load_file(path: str | Path, *, require_all: bool = True) -> dict[str, float]:
-    """Read and validate a parameter YAML file (complete by default)."""
+    """Read and validate a parameter YAML file (complete by default); the ``plant_node``
+    section is found as ROS 2 finds it (``mwm_common.schema.find_section``)."""
     p = Path(path)
     try:
-        doc = yaml.safe_load(p.read_text())
+        text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ParameterError(f"parameter file not found: {p}") from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{p}: not valid YAML: {exc}") from None
-    return validate(_flatten(_section(doc, str(p))), require_all=require_all, source=str(p))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{p}: cannot read the parameter file ({exc})") from None
+    section = find_section(parse_yaml(text, str(p)), NODE_NAME, str(p))
+    return validate(flatten(section), require_all=require_all, source=str(p))
 
 
 def load_params(*paths: str | Path, overrides: Mapping[str, Any] | None = None) -> dict[str, float]:
-    """Defaults from the packaged ``plant.yaml``; each further file overrides some keys.
+    """The defaults (those of the packaged ``plant.yaml``); each file overrides some keys.
 
-    ``load_params()`` gives the Table A.1 defaults. The first file, if given, may be partial;
-    every key in any file is checked. ``overrides`` is a flat ``{"group.key": value}`` dict.
+    ``load_params()`` gives the Table A.1 defaults. Every key in any file is checked, each file
+    over the defaults. ``overrides`` is a flat ``{"group.key": value}`` dict.
     """
-    values = load_file(default_params_path(), require_all=True)
+    values = defaults()
     for path in paths:
         values.update(load_file(path, require_all=False))
     if overrides:
@@ -679,143 +348,16 @@ def load_params(*paths: str | Path, overrides: Mapping[str, Any] | None = None) 
     return validate(values, source="parameters")
 
 
-def to_yaml(values: Mapping[str, float]) -> str:
-    """Render a complete parameter set in the ROS 2 parameter-file layout."""
-    tree: dict[str, dict[str, float]] = {}
-    for s in SCHEMA:
-        g, k = s.key.split(".", 1)
-        tree.setdefault(g, {})[k] = float(values[s.key])
-    return yaml.safe_dump({NODE_NAME: {"ros__parameters": tree}}, sort_keys=False)
-
-
-# ----------------------------------------------------------------------------- packing
-def indicated_efficiency_peak(p: np.ndarray, bsfc_min: float) -> float:
-    """Indicated efficiency at the best speed so that the map's minimum is bsfc_min.
-
-    ``p`` is the packed parameter vector (its eta_0 entry is not used), ``bsfc_min`` in kg/J.
-    Effective BSFC at full load is (T_full + T_fe) / (T_full * eta_i(n) * LHV); partial rack
-    only raises it (the friction share grows), so the map minimum lies on the full-load line.
-    The curves are the kernel's own (engine.py).
-    """
-    shape_p = p.copy()
-    shape_p[L.P_E_ETA0] = 1.0  # indicated_efficiency() then gives the speed shape alone
-    best = math.inf
-    for w in np.linspace(p[L.P_E_WMIN], p[L.P_E_WMAX], 2001):
-        tf = full_load_torque(float(w), p)
-        if tf <= 0.0:
-            continue
-        shape = indicated_efficiency(float(w), shape_p)
-        best = min(best, (tf + friction_torque(float(w), p)) / (tf * shape))
-    eta0 = best / (bsfc_min * p[L.P_E_LHV])
-    if not 0.05 < eta0 < 0.75:
-        raise ParameterError(
-            f"parameters: 'engine.bsfc_min_g_kwh' gives an indicated efficiency of {eta0:.3f},"
-            " outside 0.05-0.75 (check the shuffle torque and fuel settings)"
-        )
-    return eta0
-
-
-def pack(values: Mapping[str, float]) -> np.ndarray:
-    """Convert a validated parameter dict to the SI parameter vector of the kernel."""
-    v = values
-    si = {s.key: v[s.key] * s.scale for s in SCHEMA}
-    p = np.zeros(L.NP)
-    p[L.P_DT] = si["sim.step_s"]
-    p[L.P_E_PMAX] = si["engine.max_power_kw"]
-    p[L.P_E_WMAX] = si["engine.max_speed_rpm"]
-    p[L.P_E_WIDL] = si["engine.idle_speed_rpm"]
-    p[L.P_E_WMIN] = si["engine.min_speed_rpm"]
-    p[L.P_E_WPEAK] = si["engine.peak_torque_speed_rpm"]
-    p[L.P_E_TRISE] = si["engine.torque_rise"]
-    p[L.P_E_J] = si["engine.inertia_kgm2"]
-    p[L.P_E_TFR] = si["engine.rack_time_constant_s"]
-    p[L.P_E_BRMAX] = si["engine.brake_power_max_pct"]
-    p[L.P_E_BRMIN] = si["engine.brake_power_min_pct"]
-    p[L.P_E_FRMAX] = si["engine.friction_power_max_pct"]
-    p[L.P_E_FRMIN] = si["engine.friction_power_min_pct"]
-    p[L.P_E_WBEST] = si["engine.bsfc_best_speed_rpm"]
-    p[L.P_E_ETAK] = si["engine.bsfc_speed_falloff"]
-    p[L.P_E_LHV] = si["engine.fuel_lhv_mj_kg"]
-    p[L.P_E_RHO] = si["engine.fuel_density_kg_l"]
-    for i, s in enumerate(("low", "mid", "high")):
-        p[L.P_E_GOV_W0 + i] = si[f"engine.governor_demand_{s}_rpm"]
-        p[L.P_E_GOV_E0 + i] = si[f"engine.governor_allowed_{s}_rpm"]
-    dp, dm = si["hst.pump_displacement_cc"], si["hst.motor_displacement_cc"]
-    p[L.P_H_DP] = dp
-    p[L.P_H_DM] = dm
-    p[L.P_H_ZMMIN] = si["hst.motor_min_ratio"]
-    p[L.P_H_BETA] = si["hst.bulk_modulus_bar"]
-    p[L.P_H_VLINE] = si["hst.line_volume_l"]
-    p[L.P_H_PCH] = si["hst.charge_pressure_bar"]
-    p[L.P_H_DCH] = si["hst.charge_pump_cc"]
-    p[L.P_H_ETACH] = si["hst.charge_pump_efficiency"]
-    p[L.P_H_KCV] = si["hst.check_valve_conductance_lpm_bar"]
-    p[L.P_H_PREL] = si["hst.relief_pressure_bar"]
-    p[L.P_H_KREL] = si["hst.relief_conductance_lpm_bar"]
-    # Loss coefficients from the rated efficiencies (README "HST loss model"):
-    # volumetric loss at the rating point Q_L = (1 - eta_v) D w_r, split into cross-port
-    # (internal) and case (external) leakage, both laminar (proportional to pressure).
-    pr, wr = si["hst.rated_pressure_bar"], si["hst.rated_speed_rpm"]
-    s_int = si["hst.internal_leak_share"]
-    for d, etav, k_int, k_ext in (
-        (dp, si["hst.pump_volumetric_efficiency"], L.P_H_KLP, L.P_H_KEP),
-        (dm, si["hst.motor_volumetric_efficiency"], L.P_H_KLM, L.P_H_KEM),
-    ):
-        ql = (1.0 - etav) * d * wr
-        p[k_int] = s_int * ql / pr
-        p[k_ext] = (1.0 - s_int) * ql / pr
-    # torque loss at the rating point: pump T_id (1/eta_mh - 1), motor T_id (1 - eta_mh),
-    # split into a part proportional to pressure, one to speed and a constant part.
-    fs, vs = si["hst.pressure_friction_share"], si["hst.viscous_friction_share"]
-    for d, tl, kf, kv, k0 in (
-        (dp, dp * pr * (1.0 / si["hst.pump_mh_efficiency"] - 1.0), L.P_H_CFP, L.P_H_CVP, L.P_H_T0P),
-        (dm, dm * pr * (1.0 - si["hst.motor_mh_efficiency"]), L.P_H_CFM, L.P_H_CVM, L.P_H_T0M),
-    ):
-        p[kf] = fs * tl / (d * pr)
-        p[kv] = vs * tl / wr
-        p[k0] = (1.0 - fs - vs) * tl
-    p[L.P_H_WEPS] = si["hst.friction_speed_scale_rad_s"]
-    p[L.P_A_EDC_I0] = si["actuators.edc_threshold_current_ma"]
-    p[L.P_A_EDC_I1] = si["actuators.edc_end_current_ma"]
-    p[L.P_A_EDC_IMAX] = si["actuators.edc_max_current_ma"]
-    p[L.P_A_EDC_TAU] = si["actuators.edc_time_constant_s"]
-    p[L.P_A_EDC_RATE] = si["actuators.edc_rate_limit_per_s"]
-    p[L.P_A_D8_I0] = si["actuators.d8_start_current_ma"]
-    p[L.P_A_D8_I1] = si["actuators.d8_end_current_ma"]
-    p[L.P_A_D8_IMAX] = si["actuators.d8_max_current_ma"]
-    p[L.P_A_D8_TAU] = si["actuators.d8_time_constant_s"]
-    p[L.P_A_D8_RATE] = si["actuators.d8_rate_limit_per_s"]
-    p[L.P_A_PCOR] = si["actuators.pcor_start_pressure_bar"]
-    p[L.P_A_PCOR_BAND] = si["actuators.pcor_band_bar"]
-    p[L.P_G_I1] = si["gearbox.ratio_1"]
-    p[L.P_G_I2] = si["gearbox.ratio_2"]
-    p[L.P_G_ETA] = si["gearbox.efficiency"]
-    p[L.P_G_TNEUT] = si["gearbox.neutral_time_s"]
-    p[L.P_G_TSYNC] = si["gearbox.synchroniser_torque_nm"]
-    p[L.P_G_JIN] = si["gearbox.input_inertia_kgm2"]
-    p[L.P_D_IF] = si["differential.final_ratio"]
-    p[L.P_D_ETA] = si["differential.efficiency"]
-    p[L.P_D_SHARE] = si["differential.front_torque_share"]
-    p[L.P_D_LOCKTOL] = si["differential.lock_speed_tolerance_rad_s"]
-    p[L.P_W_R] = si["wheels.radius_m"]
-    p[L.P_W_J] = si["wheels.inertia_kgm2"]
-    p[L.P_W_SIGMA] = si["wheels.relaxation_length_m"]
-    p[L.P_W_DAMP] = si["wheels.deflection_damping_ratio"]
-    p[L.P_W_TBMAX] = si["wheels.max_brake_torque_nm"]
-    p[L.P_PB_TMAX] = si["wheels.park_brake_torque_nm"]
-    p[L.P_PB_RATE_ON] = p[L.P_PB_TMAX] / si["wheels.park_brake_engage_time_s"]
-    p[L.P_PB_RATE_OFF] = p[L.P_PB_TMAX] / si["wheels.park_brake_release_time_s"]
-    p[L.P_LIM_PAYLOAD] = si["body.max_payload_kg"]
-    p[L.P_LIM_SLOPE] = si["body.max_slope_rad"]
-    p[L.P_B_M] = si["body.mass_kg"]
-    p[L.P_B_LF] = si["body.cog_to_front_axle_m"]
-    p[L.P_B_LR] = si["body.cog_to_rear_axle_m"]
-    p[L.P_B_H] = si["body.cog_height_m"]
-    p[L.P_B_CX] = si["body.drag_coefficient"]
-    p[L.P_B_S] = si["body.frontal_area_m2"]
-    p[L.P_B_RHO] = si["body.air_density_kg_m3"]
-    p[L.P_B_G] = si["body.gravity_m_s2"]
-    p[L.P_B_PX] = si["body.payload_ahead_of_front_axle_m"]
-    p[L.P_B_PH] = si["body.payload_height_m"]
-    p[L.P_E_ETA0] = indicated_efficiency_peak(p, si["engine.bsfc_min_g_kwh"])
-    return p
+def to_yaml(values: Mapping[str, float] | None = None) -> str:
+    """A complete parameter set (default: the defaults) in the ROS 2 parameter-file layout,
+    every key with its unit, range and source as a comment: ``config/plant.yaml`` is this."""
+    header = (
+        "Plant parameters of the emulated telehandler (thesis Table A.1 defaults).",
+        "Loaded by plant_node (ROS 2 parameter file layout) and by the offline library alike.",
+        "Units are in the key names; sources: [A.1] thesis Table A.1, [T5.1]/[T5.2] thesis",
+        "Tables 5.1/5.2, [cat] Sauer-Danfoss catalogue values quoted in the thesis, [est] our",
+        "estimate (see the README). Generated from mwm_plant.physics.params.SCHEMA: do not edit,",
+        "run python ros2_ws/gen_docs.py --write.",
+    )
+    vals = None if values is None else {k: float(values[k]) for k in SCHEMA.keys()}
+    return SCHEMA.to_yaml(vals, header=header, group_titles=GROUP_TITLES)

@@ -22,7 +22,8 @@ import numpy as np
 from . import layout as L
 from .kernel import hydraulic_energy, init_state, kinetic_energy, run
 from .limits import check_environment, finite
-from .params import load_params, pack
+from .packing import pack
+from .params import load_params
 from .surfaces import DEFAULT_TERRAIN, terrain
 
 ENERGY_KEYS: tuple[tuple[str, int], ...] = (

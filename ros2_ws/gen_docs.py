@@ -1,0 +1,94 @@
+"""Documents generated from the parameter schemas: check them (default) or rewrite them.
+
+    python ros2_ws/gen_docs.py           # exit 1 naming each file that drifted from its schema
+    python ros2_ws/gen_docs.py --write   # regenerate them
+
+Each entry of ``DOCS`` is one shipped file (a default parameter YAML) or one generated block of a
+README (between ``<!-- generated: NAME -->`` and ``<!-- end generated: NAME -->``), with the
+function that renders it from the schema. ``tests/test_generated_docs.py`` runs the check.
+Needs the sourced workspace (the packages import as installed).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from mwm_common.schema import replace_block
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Doc:
+    path: str
+    """The file, relative to the repository root."""
+    render: Callable[[], str]
+    block: str = ""
+    """The name of the README block; '' = the whole file."""
+
+    def expected(self, current: str) -> str:
+        text = self.render()
+        return replace_block(current, self.block, text) if self.block else text
+
+
+def _plant_yaml() -> str:
+    from mwm_plant.physics.params import to_yaml
+
+    return to_yaml()
+
+
+def _plant_table() -> str:
+    from mwm_plant.node_params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
+DOCS: list[Doc] = [
+    Doc("src/mwm_plant/mwm_plant/config/plant.yaml", _plant_yaml),
+    Doc("src/mwm_plant/README.md", _plant_table, "plant_node parameters"),
+]
+
+
+def stale(docs: list[Doc] = DOCS) -> list[str]:
+    """The files (with the block) that differ from what their schema generates."""
+    out = []
+    for doc in docs:
+        current = (ROOT / doc.path).read_text(encoding="utf-8")
+        if doc.expected(current) != current:
+            out.append(doc.path + (f" (block '{doc.block}')" if doc.block else ""))
+    return out
+
+
+def write(docs: list[Doc] = DOCS) -> list[str]:
+    """Regenerate every document; the paths rewritten."""
+    out = []
+    for doc in docs:
+        path = ROOT / doc.path
+        current = path.read_text(encoding="utf-8")
+        new = doc.expected(current)
+        if new != current:
+            path.write_text(new, encoding="utf-8")
+            out.append(doc.path)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args == ["--write"]:
+        for path in write():
+            print(f"written: {path}")
+        return 0
+    if args:
+        print("usage: python ros2_ws/gen_docs.py [--write]", file=sys.stderr)
+        return 2
+    drifted = stale()
+    for path in drifted:
+        print(f"out of date: {path} (run python ros2_ws/gen_docs.py --write)", file=sys.stderr)
+    return 1 if drifted else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
