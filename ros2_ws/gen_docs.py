@@ -46,9 +46,23 @@ def _plant_table() -> str:
     return SCHEMA.markdown_table()
 
 
+def _driver_table() -> str:
+    from mwm_cycles.driver_params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
+def _recorder_table() -> str:
+    from mwm_bringup.recorder_params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
 DOCS: list[Doc] = [
     Doc("src/mwm_plant/mwm_plant/config/plant.yaml", _plant_yaml),
     Doc("src/mwm_plant/README.md", _plant_table, "plant_node parameters"),
+    Doc("src/mwm_cycles/README.md", _driver_table, "driver_node parameters"),
+    Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
 ]
 
 

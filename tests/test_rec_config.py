@@ -23,9 +23,15 @@ def _run(ws: Workspace, env: dict[str, str], *ros_args: str) -> subprocess.Compl
     ("args", "expected"),
     [
         ([], "recorder_node: output: required"),
-        (["-p", "flush_period_s:=5.0"], "flush_period_s: 5.0 is out of range in [0.05, 1]"),
+        (
+            ["-p", "flush_period_s:=5.0"],
+            "flush_period_s: 5.0 is out of range (allowed: a number in [0.05, 1])",
+        ),
         (["-p", "flush_period_s:=fast"], "flush_period_s: must be a number in [0.05, 1]"),
-        (["-p", "flush_period_s:=0"], "flush_period_s: 0 is out of range in [0.05, 1]"),
+        (
+            ["-p", "flush_period_s:=0"],
+            "flush_period_s: 0.0 is out of range (allowed: a number in [0.05, 1])",
+        ),
         (["-p", "topics:=[machine_stat]"], "topics: unknown ['machine_stat']; known:"),
         (["-p", "flush_perod_s:=0.5"], "unknown parameter 'flush_perod_s' (did you mean"),
     ],

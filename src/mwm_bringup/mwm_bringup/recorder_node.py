@@ -13,8 +13,8 @@ in the recording (metadata.yaml ``custom_data.mwm_received_lost``). SIGINT / SIG
 recording (summary, footer, final metadata.yaml); the counts per topic are also written to
 ``<output>/record_counts.json``.
 
-Parameters: output (folder to create, must not exist), topics (relative names; default: the
-graph's), flush_period_s (default 0.5, in [0.05, 1]).
+Parameters (``mwm_bringup.recorder_params.SCHEMA``; ``--help`` lists them): output (folder to
+create, must not exist), topics (relative names; default: the graph's), flush_period_s.
 Publishes: diagnostics (1 Hz, steady clock).
 """
 
@@ -27,29 +27,19 @@ from pathlib import Path
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mwm_common.counters import SequenceGaps
-from mwm_common.errors import UserError, check_number
+from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_params import declare
 
 from .bagcheck import RECORDER_COUNTS_KEY
 from .bagio import typestore
 from .bagwriter import BagWriter
-
-TOPICS: dict[str, str] = {
-    "machine_state": "mwm_interfaces/msg/MachineState",
-    "actuator_command": "mwm_interfaces/msg/ActuatorCommand",
-    "operator_input": "mwm_interfaces/msg/OperatorInput",
-    "work_environment": "mwm_interfaces/msg/WorkEnvironment",
-    "controller_status": "mwm_interfaces/msg/ControllerStatus",
-    "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
-    "/clock": "rosgraph_msgs/msg/Clock",
-}
-FLUSH_PERIOD_RANGE = (0.05, 1.0)  # [s]: the most a crash may lose is what the issue allows
+from .recorder_params import NODE_NAME, SCHEMA, TOPICS, help_text
 
 
 def _ros_type(msgtype: str) -> Any:
@@ -60,52 +50,22 @@ def _ros_type(msgtype: str) -> Any:
 
 class RecorderNode(Node):
     def __init__(self) -> None:
-        super().__init__("recorder_node")
-        self.declare_parameter(
-            "output",
-            "",
-            ParameterDescriptor(
-                description="rosbag2 folder to create (must not exist)", read_only=True
-            ),
-        )
-        self.declare_parameter(
-            "topics",
-            list(TOPICS),
-            ParameterDescriptor(
-                description="topics to record (relative names resolve in the node's namespace)",
-                read_only=True,
-            ),
-        )
-        self.declare_parameter(
-            "flush_period_s",
-            0.5,
-            ParameterDescriptor(
-                description="a chunk is written at most this long after its first message [s]; "
-                "a crash loses at most this much",
-                read_only=True,
-                dynamic_typing=True,
-            ),
-        )
+        super().__init__(NODE_NAME)
+        values = declare(self, SCHEMA)
         check_declared(self)  # before the folder is created
-        out = self.get_parameter("output").value
-        if not isinstance(out, str) or not out:
+        out = values["output"]
+        if not out:
             raise UserError("output: required: the rosbag2 folder to create (must not exist)")
         self.path = Path(out)
         if self.path.exists():
             raise UserError(f"output: {out!r} exists; a recording needs a new folder")
-        topics = self.get_parameter("topics").value
-        if (
-            not isinstance(topics, list)
-            or not topics
-            or any(not isinstance(t, str) for t in topics)
-        ):
+        topics = values["topics"]
+        if not topics:
             raise UserError(f"topics: a list of topic names from {sorted(TOPICS)}, got {topics!r}")
         unknown = [t for t in topics if t not in TOPICS]
         if unknown:
             raise UserError(f"topics: unknown {unknown}; known: {sorted(TOPICS)}")
-        flush = check_number(
-            "flush_period_s", self.get_parameter("flush_period_s").value, *FLUSH_PERIOD_RANGE
-        )
+        flush = values["flush_period_s"]
         self.get_logger().info(f"param output = {out!r}")
         self.get_logger().info(f"param topics = {topics!r}")
         self.get_logger().info(f"param flush_period_s = {flush!r}")
@@ -221,7 +181,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node("recorder_node", RecorderNode, args)
+    return run_node(NODE_NAME, RecorderNode, args, help_text=help_text)
 
 
 if __name__ == "__main__":

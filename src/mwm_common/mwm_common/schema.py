@@ -307,7 +307,7 @@ def _yaml_scalar(v: Any) -> str:
         return str(v)
     if v == "":
         return "''"
-    dumped = yaml.safe_dump(v, default_flow_style=True).strip()
+    dumped = yaml.safe_dump(v, default_flow_style=True, width=1 << 30).strip()
     return dumped.removesuffix("\n...").removesuffix("...").strip()
 
 

@@ -7,16 +7,9 @@ Topics (relative names: ``--ros-args -r __ns:=/machine2`` drives a second machin
              operator_input    mwm_interfaces/OperatorInput (reliable)
              diagnostics       diagnostic_msgs/DiagnosticArray (1 Hz wall clock)
 
-Parameters:
-  scenario       name of a shipped scenario or a path (default mode_b)
-  drive_mode     normal | optimal, overrides the scenario's ('' = the scenario's)
-  scenario_set   scenario parameters, "rpm=1800,other=2" ('' = none)
-  lockstep       deterministic sim-time mode (default false)
-  rate_hz        publication rate in real-time mode (default 100)
-  summary_file   when set, the run's summary JSON is written there at the end
-  final_hold_s   how long the final neutral + brake input is given at the end (default 0.5)
-  stall_timeout_s  wall time without a new machine time, after the first state, that aborts
-                 the run (default 30; 0 = wait for ever)
+Parameters: ``mwm_cycles.driver_params.SCHEMA`` (``--help`` lists them; all start-up only):
+scenario, drive_mode, scenario_set, lockstep, rate_hz, summary_file, final_hold_s,
+stall_timeout_s.
 
 Lockstep: for every machine_state stamped t_k the node publishes work_environment stamped t_k
 first, then operator_input stamped t_k, both computed from that state only. A state with the
@@ -44,7 +37,6 @@ a loss, ERROR when the run was aborted.
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import time
@@ -53,16 +45,15 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mwm_common.counters import SequenceGaps
-from mwm_common.errors import UserError, check_number
+from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, run_node
-from mwm_cycles.cycles.metrics import summarize
+from mwm_common.ros_params import declare
+from mwm_cycles.cycles.metrics import json_safe, summarize
 from mwm_cycles.cycles.operator import (
     DriverStep,
     EnvironmentData,
@@ -71,26 +62,8 @@ from mwm_cycles.cycles.operator import (
 )
 from mwm_cycles.cycles.runner import Recorder, stamp_seconds
 from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
+from mwm_cycles.driver_params import NODE_NAME, SCHEMA, help_text
 from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
-
-NODE_NAME = "driver_node"
-DRIVE_MODES = ("normal", "optimal")
-
-# name: (default, description, numeric range or None)
-PARAMS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
-    "scenario": ("mode_b", "name of a shipped scenario or a path to a scenario file", None),
-    "drive_mode": ("", "normal | optimal; '' = the scenario's own", None),
-    "scenario_set": ("", 'scenario parameters, "rpm=1800,other=2"', None),
-    "lockstep": (False, "deterministic sim-time lockstep with plant_node", None),
-    "rate_hz": (100.0, "[Hz] publication rate in real-time mode", (1.0, 1000.0)),
-    "summary_file": ("", "write the run's summary JSON there at the end ('' = no file)", None),
-    "final_hold_s": (0.5, "[s] machine time of the final neutral + brake input", (0.0, 60.0)),
-    "stall_timeout_s": (
-        30.0,
-        "[s] wall time without a new machine time that aborts the run (0 = never)",
-        (0.0, 3600.0),
-    ),
-}
 
 
 def msg_to_dict(msg: Any) -> dict[str, Any]:
@@ -135,12 +108,8 @@ def fill_environment(msg: WorkEnvironment, env: EnvironmentData) -> WorkEnvironm
 
 
 def load_driver_scenario(name: str, drive_mode: str, scenario_set: str) -> Scenario:
-    """The scenario of the parameters; UserError naming the parameter otherwise."""
-    if drive_mode not in ("", *DRIVE_MODES):
-        raise UserError(
-            f"drive_mode: {drive_mode!r} is not allowed (allowed: normal, optimal, "
-            "or '' for the scenario's own)"
-        )
+    """The scenario of the parameters (drive_mode checked by the schema); UserError naming the
+    parameter otherwise."""
     try:
         sets = parse_set([s for s in scenario_set.split(",") if s.strip()]) or None
     except ValueError as exc:
@@ -155,21 +124,13 @@ def load_driver_scenario(name: str, drive_mode: str, scenario_set: str) -> Scena
 class DriverNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        values: dict[str, Any] = {}
-        for key, (default, doc, rng) in PARAMS.items():
-            desc = ParameterDescriptor(description=doc, dynamic_typing=rng is not None)
-            value = self.declare_parameter(key, default, desc).value
-            if rng is not None:  # a number: an integer is accepted and stored as a float
-                value = check_number(key, value, *rng)
-                if not isinstance(self.get_parameter(key).value, float):
-                    self.set_parameters([Parameter(key, Parameter.Type.DOUBLE, value)])
-            values[key] = value
+        values = declare(self, SCHEMA)
         self.scenario = load_driver_scenario(
-            str(values["scenario"]), str(values["drive_mode"]), str(values["scenario_set"])
+            values["scenario"], values["drive_mode"], values["scenario_set"]
         )
-        self.lockstep = bool(values["lockstep"])
-        self.rate_hz = float(values["rate_hz"])
-        self.summary_file = str(values["summary_file"])
+        self.lockstep = values["lockstep"]
+        self.rate_hz = values["rate_hz"]
+        self.summary_file = values["summary_file"]
         if self.summary_file:  # found out now, not after the whole cycle
             folder = Path(self.summary_file).parent
             try:
@@ -178,8 +139,8 @@ class DriverNode(Node):
                 raise UserError(f"summary_file: cannot create {folder}: {exc.strerror}") from None
             if not os.access(folder, os.W_OK) or Path(self.summary_file).is_dir():
                 raise UserError(f"summary_file: {self.summary_file} cannot be written")
-        self.final_hold_s = float(values["final_hold_s"])
-        self.stall_timeout_s = float(values["stall_timeout_s"])
+        self.final_hold_s = values["final_hold_s"]
+        self.stall_timeout_s = values["stall_timeout_s"]
 
         self.driver = ScenarioDriver(
             self.scenario, dt=1.0 / self.rate_hz if not self.lockstep else 0.01
@@ -372,7 +333,7 @@ class DriverNode(Node):
             return
         self.finished = True
         s = self.summary()
-        text = json.dumps(_clean(s), indent=2)
+        text = json.dumps(json_safe(s), indent=2)
         written = False
         if self.summary_file:
             try:
@@ -392,16 +353,6 @@ class DriverNode(Node):
             + (f" (written to {self.summary_file})" if written else "")
         )
         self.exit_code = 0 if s["completed"] and written == bool(self.summary_file) else 1
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    return obj
 
 
 def spin(node: Node) -> None:
@@ -429,7 +380,7 @@ def spin(node: Node) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``driver_node``: a bad parameter or scenario is one line, exit code 2."""
-    return run_node(NODE_NAME, DriverNode, args, spin=spin)
+    return run_node(NODE_NAME, DriverNode, args, spin=spin, help_text=help_text)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from .metrics import json_safe
 from .scenario import Scenario, ScenarioError, load_scenario, parse_set, shipped_names
 
 DEFAULT_SCENARIO = "mode_b"
@@ -109,17 +110,6 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def _clean(obj: Any) -> Any:
-    """NaN/inf -> None (JSON has no NaN)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 # ---------------------------------------------------------------------------------------------
 # commands
 # ---------------------------------------------------------------------------------------------
@@ -175,7 +165,7 @@ def run_one(
                 files.append(str(p.relative_to(out_dir)))
         res.summary["files"] = files
         res.summary["out_dir"] = str(out_dir)
-        _write_json(out_dir / "summary.json", _clean(res.summary))
+        _write_json(out_dir / "summary.json", json_safe(res.summary))
     return res
 
 
@@ -188,7 +178,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / f"{scenario.name}-{mode}"
     res = run_one(scenario, mode, cfg, out, plots=not args.no_plots, quiet=args.quiet)
     if args.json:
-        print(json.dumps(_clean(res.summary)))
+        print(json.dumps(json_safe(res.summary)))
     else:
         print(format_summary(res.summary))
         print(f"  wrote {out}/ ({', '.join(res.summary.get('files', []))})")
@@ -285,11 +275,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     cfg = _config(args)
     results = compare_results(scenarios, cfg, workers=args.workers, cluster=args.cluster)
     out = Path(args.out) if args.out else Path("out") / "compare"
-    _write_json(out / "compare.json", _clean(results))
+    _write_json(out / "compare.json", json_safe(results))
     table = compare_table(results)
     (out / "compare.txt").write_text(table + "\n", encoding="utf-8")
     if args.json:
-        print(json.dumps(_clean(results)))
+        print(json.dumps(json_safe(results)))
     else:
         print(table)
         print(f"\nwrote {out}/compare.txt, compare.json")
@@ -343,7 +333,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         "workers": res.workers,
         "best_fuel": best,
     }
-    _write_json(out / "sweep.json", _clean(summary))
+    _write_json(out / "sweep.json", json_safe(summary))
     if len(res.keys) == 1 and len(scenarios) == 1:
         key = res.keys[0]
         plot_sweep(
@@ -354,7 +344,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             out / "sweep.png",
         )
     if args.json:
-        print(json.dumps(_clean({**summary, "rows": df.to_dict(orient="records")})))
+        print(json.dumps(json_safe({**summary, "rows": df.to_dict(orient="records")})))
     else:
         cols = [*res.keys, "scenario", "drive_mode", "fuel_l", "cycle_time_s", "status"]
         print(df[cols].to_string(index=False))
@@ -397,7 +387,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     import pandas as pd
 
     pd.DataFrame(res.evaluations).to_csv(out / "evaluations.csv", index=False)
-    d = _clean(res.as_dict())
+    d = json_safe(res.as_dict())
     _write_json(out / "optimize.json", d)
     if args.json:
         print(json.dumps(d))

@@ -208,3 +208,15 @@ def format_summary(s: Mapping[str, Any]) -> str:
                 f"{p['distance_m']:>8.2f} {p['fuel_l']:>8.4f} {p['mean_speed_m_s']:>9.2f}"
             )
     return "\n".join(lines)
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with NaN / inf floats as None, in nested dicts, lists and tuples (JSON has no
+    NaN): the summaries of ``mwm-sim`` and driver_node."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    return obj

@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from mwm_common.schema import find_section, flatten, parse_yaml
 from mwm_hst_controller.control import (
     ControllerParams,
     HstController,
@@ -36,7 +37,6 @@ from mwm_hst_controller.control import (
     validate_operator,
 )
 from mwm_hst_controller.control.params import (
-    flatten,
     params_from_flat,
     params_to_flat,
     split_flat,
@@ -182,18 +182,13 @@ class MachineConfig:
 
 def _controller_section(path: str) -> dict[str, Any]:
     """The control keys (dotted) of a file's controller_node section, validated."""
-    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    for key, section in doc.items():
-        if str(key).rsplit("/", 1)[-1] == "controller_node":
-            if not isinstance(section, Mapping) or "ros__parameters" not in section:
-                raise ValueError(f"{path}: 'controller_node' needs a 'ros__parameters' mapping")
-            control, _ = split_flat(flatten(section["ros__parameters"]))
-            try:
-                params_from_flat(control, allow_missing=True)
-            except ValueError as exc:
-                raise ValueError(f"{path}: {exc}") from None
-            return control
-    return {}
+    doc = parse_yaml(Path(path).read_text(encoding="utf-8"), path)
+    control, _ = split_flat(flatten(find_section(doc, "controller_node", path)))
+    try:
+        params_from_flat(control, allow_missing=True)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    return control
 
 
 # ---------------------------------------------------------------------------------------------
