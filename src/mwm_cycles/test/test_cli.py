@@ -47,6 +47,33 @@ def test_run_with_parameters(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert heavy["distance_m"] != light["distance_m"]
 
 
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (
+            "plant_node:\n  ros__parameters:\n    engine:\n      max_powr_kw: 80.0\n",
+            "unknown parameter 'engine.max_powr_kw' (did you mean 'engine.max_power_kw'?)",
+        ),
+        (
+            "controller_node:\n  ros__parameters:\n    optimal:\n      n_ps_rpmx: 1200.0\n",
+            "unknown parameter 'optimal.n_ps_rpmx'",
+        ),
+    ],
+)
+def test_unknown_key_in_a_parameter_file_is_an_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, expected: str
+) -> None:
+    """mwm-sim refuses a misspelt key in a plant or controller file (exit 2, one line)."""
+    params = tmp_path / "p.yaml"
+    params.write_text(text)
+    assert (
+        main(["run", "kick_down", "--no-plots", "--out", str(tmp_path), "--params", str(params)])
+        == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{params}: {expected}" in err[0], err
+
+
 def test_bad_scenario_exits_2_with_the_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
