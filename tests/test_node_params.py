@@ -85,6 +85,22 @@ def _double(client: ParamClient, node: str, name: str) -> float:
     return float(value.double_value)
 
 
+def _integers_stay_doubles(
+    procs: ProcessGroup,
+    ws: Workspace,
+    client: ParamClient,
+    package: str,
+    node: str,
+    integers: dict[str, int],
+) -> None:
+    """Start ``node`` with ``-p key:=<integer>`` for double parameters; each reads back as
+    that double."""
+    spawn_node(procs, ws, package, node, NS, integers)
+    for key, value in integers.items():
+        assert isinstance(value, int)
+        assert _double(client, node, key) == float(value), key
+
+
 def _range(client: ParamClient, node: str, name: str) -> tuple[float, float, bool]:
     (d,) = client.describe(node, [name])
     assert len(d.floating_point_range) == 1, (name, d)
@@ -93,17 +109,8 @@ def _range(client: ParamClient, node: str, name: str) -> tuple[float, float, boo
 
 
 def test_plant_node(procs: ProcessGroup, workspace: Workspace, client: ParamClient) -> None:
-    spawn_node(
-        procs,
-        workspace,
-        "mwm_plant",
-        "plant_node",
-        NS,
-        {"rate_hz": 50, "engine.max_power_kw": 100, "environment.slope_rad": 0},
-    )
-    assert _double(client, "plant_node", "rate_hz") == 50.0
-    assert _double(client, "plant_node", "engine.max_power_kw") == 100.0
-    assert _double(client, "plant_node", "environment.slope_rad") == 0.0
+    integers = {"rate_hz": 50, "engine.max_power_kw": 100, "environment.slope_rad": 0}
+    _integers_stay_doubles(procs, workspace, client, "mwm_plant", "plant_node", integers)
     assert _range(client, "plant_node", "rate_hz") == (1.0, 1000.0, True)
     assert _range(client, "plant_node", "command_timeout_s") == (0.005, 60.0, True)
     assert _range(client, "plant_node", "engine.max_power_kw") == (5.0, 1000.0, False)
@@ -121,17 +128,8 @@ def test_plant_node(procs: ProcessGroup, workspace: Workspace, client: ParamClie
 
 
 def test_driver_node(procs: ProcessGroup, workspace: Workspace, client: ParamClient) -> None:
-    spawn_node(
-        procs,
-        workspace,
-        "mwm_cycles",
-        "driver_node",
-        NS,
-        {"rate_hz": 50, "final_hold_s": 1, "stall_timeout_s": 0},
-    )
-    assert _double(client, "driver_node", "rate_hz") == 50.0
-    assert _double(client, "driver_node", "final_hold_s") == 1.0
-    assert _double(client, "driver_node", "stall_timeout_s") == 0.0
+    integers = {"rate_hz": 50, "final_hold_s": 1, "stall_timeout_s": 0}
+    _integers_stay_doubles(procs, workspace, client, "mwm_cycles", "driver_node", integers)
     assert _range(client, "driver_node", "rate_hz") == (1.0, 1000.0, True)
     assert _range(client, "driver_node", "stall_timeout_s") == (0.0, 3600.0, True)
     (mode,) = client.describe("driver_node", ["drive_mode"])

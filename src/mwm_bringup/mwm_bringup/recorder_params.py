@@ -22,19 +22,19 @@ SCHEMA = Schema(
     (
         Param("output", "", "rosbag2 folder to create (required; must not exist)", read_only=True),
         Param(
+            "flush_period_s",
+            0.5,
+            "longest time a chunk waits after its first message: what a crash may lose",
+            "s",
+            0.05,
+            1.0,
+            read_only=True,
+        ),
+        Param(
             "topics",
             tuple(TOPICS),
             "topics to record (relative names resolve in the node's namespace), from: "
             + ", ".join(TOPICS),
-            read_only=True,
-        ),
-        Param(
-            "flush_period_s",
-            0.5,
-            "a chunk is written at most this long after its first message: the most a crash loses",
-            "s",
-            0.05,
-            1.0,
             read_only=True,
         ),
     ),

@@ -89,7 +89,7 @@ def _slot(key: str) -> int:
     return P_INDEX[key]
 
 
-P_DT = _slot("sim.step_s")
+P_DT = _slot("sim.step_s")  # integration step [s]
 # engine
 P_E_PMAX = _slot("engine.max_power_kw")  # [W]
 P_E_WMAX = _slot("engine.max_speed_rpm")  # rated (maximum) speed [rad/s]
@@ -108,12 +108,12 @@ P_E_ETAK = _slot("engine.bsfc_speed_falloff")  # efficiency fall-off with speed 
 P_E_LHV = _slot("engine.fuel_lhv_mj_kg")  # fuel lower heating value [J/kg]
 P_E_RHO = _slot("engine.fuel_density_kg_l")  # fuel density [kg/m^3]
 # allowed speed difference map: demand speeds (3 points) [rad/s], allowed difference there
-P_E_GOV_W0 = _slot("engine.governor_demand_low_rpm")
-P_E_GOV_W1 = _slot("engine.governor_demand_mid_rpm")
-P_E_GOV_W2 = _slot("engine.governor_demand_high_rpm")
-P_E_GOV_E0 = _slot("engine.governor_allowed_low_rpm")
-P_E_GOV_E1 = _slot("engine.governor_allowed_mid_rpm")
-P_E_GOV_E2 = _slot("engine.governor_allowed_high_rpm")
+P_E_GOV_W0 = _slot("engine.governor_demand_low_rpm")  # [rad/s]
+P_E_GOV_W1 = _slot("engine.governor_demand_mid_rpm")  # [rad/s]
+P_E_GOV_W2 = _slot("engine.governor_demand_high_rpm")  # [rad/s]
+P_E_GOV_E0 = _slot("engine.governor_allowed_low_rpm")  # [rad/s]
+P_E_GOV_E1 = _slot("engine.governor_allowed_mid_rpm")  # [rad/s]
+P_E_GOV_E2 = _slot("engine.governor_allowed_high_rpm")  # [rad/s]
 # HST
 P_H_DP = _slot("hst.pump_displacement_cc")  # pump displacement [m^3/rad]
 P_H_DM = _slot("hst.motor_displacement_cc")  # motor displacement [m^3/rad]
@@ -130,29 +130,29 @@ P_H_WEPS = _slot("hst.friction_speed_scale_rad_s")  # friction sign smoothing [r
 # displacement actuators
 P_A_EDC_I0 = _slot("actuators.edc_threshold_current_ma")  # EDC threshold current [A]
 P_A_EDC_I1 = _slot("actuators.edc_end_current_ma")  # EDC end current [A]
-P_A_EDC_IMAX = _slot("actuators.edc_max_current_ma")
+P_A_EDC_IMAX = _slot("actuators.edc_max_current_ma")  # EDC maximum current [A]
 P_A_EDC_TAU = _slot("actuators.edc_time_constant_s")  # pump servo time constant [s]
 P_A_EDC_RATE = _slot("actuators.edc_rate_limit_per_s")  # pump servo rate limit [1/s]
 P_A_D8_I0 = _slot("actuators.d8_start_current_ma")  # D8 start current (maximum displacement)
 P_A_D8_I1 = _slot("actuators.d8_end_current_ma")  # D8 end current (minimum displacement) [A]
-P_A_D8_IMAX = _slot("actuators.d8_max_current_ma")
-P_A_D8_TAU = _slot("actuators.d8_time_constant_s")
-P_A_D8_RATE = _slot("actuators.d8_rate_limit_per_s")
+P_A_D8_IMAX = _slot("actuators.d8_max_current_ma")  # D8 maximum current [A]
+P_A_D8_TAU = _slot("actuators.d8_time_constant_s")  # motor servo time constant [s]
+P_A_D8_RATE = _slot("actuators.d8_rate_limit_per_s")  # motor servo rate limit [1/s]
 P_A_PCOR = _slot("actuators.pcor_start_pressure_bar")  # PCOR start pressure [Pa]
 P_A_PCOR_BAND = _slot("actuators.pcor_band_bar")  # PCOR regulation band [Pa]
 # gearbox / differential
-P_G_I1 = _slot("gearbox.ratio_1")
-P_G_I2 = _slot("gearbox.ratio_2")
-P_G_ETA = _slot("gearbox.efficiency")
+P_G_I1 = _slot("gearbox.ratio_1")  # first gear ratio [1]
+P_G_I2 = _slot("gearbox.ratio_2")  # second gear ratio [1]
+P_G_ETA = _slot("gearbox.efficiency")  # [1]
 P_G_TNEUT = _slot("gearbox.neutral_time_s")  # neutral (torque interruption) phase [s]
 P_G_TSYNC = _slot("gearbox.synchroniser_torque_nm")  # synchroniser torque at the input [N m]
 P_G_JIN = _slot("gearbox.input_inertia_kgm2")  # motor + gearbox input inertia [kg m^2]
 P_D_IF = _slot("differential.final_ratio")  # final (central differential) ratio
-P_D_ETA = _slot("differential.efficiency")
+P_D_ETA = _slot("differential.efficiency")  # [1]
 P_D_SHARE = _slot("differential.front_torque_share")  # front torque share, open differential
 P_D_LOCKTOL = _slot("differential.lock_speed_tolerance_rad_s")  # lock engages below [rad/s]
 # wheels
-P_W_R = _slot("wheels.radius_m")
+P_W_R = _slot("wheels.radius_m")  # wheel radius [m]
 P_W_J = _slot("wheels.inertia_kgm2")  # per axle [kg m^2]
 P_W_SIGMA = _slot("wheels.relaxation_length_m")  # relaxation length [m]
 P_W_DAMP = _slot("wheels.deflection_damping_ratio")  # tyre deflection damping ratio [1]
@@ -160,14 +160,14 @@ P_W_TBMAX = _slot("wheels.max_brake_torque_nm")  # maximum service brake torque 
 # park brake (spring-applied, hydraulically released; SAHR), acting at each axle
 P_PB_TMAX = _slot("wheels.park_brake_torque_nm")  # holding torque per axle [N m]
 # body
-P_B_M = _slot("body.mass_kg")
-P_B_LF = _slot("body.cog_to_front_axle_m")
-P_B_LR = _slot("body.cog_to_rear_axle_m")
-P_B_H = _slot("body.cog_height_m")
-P_B_CX = _slot("body.drag_coefficient")
-P_B_S = _slot("body.frontal_area_m2")
-P_B_RHO = _slot("body.air_density_kg_m3")
-P_B_G = _slot("body.gravity_m_s2")
+P_B_M = _slot("body.mass_kg")  # vehicle mass [kg]
+P_B_LF = _slot("body.cog_to_front_axle_m")  # l_F [m]
+P_B_LR = _slot("body.cog_to_rear_axle_m")  # l_R [m]
+P_B_H = _slot("body.cog_height_m")  # h_CoG [m]
+P_B_CX = _slot("body.drag_coefficient")  # C_X [1]
+P_B_S = _slot("body.frontal_area_m2")  # S_X [m^2]
+P_B_RHO = _slot("body.air_density_kg_m3")  # rho_A [kg/m^3]
+P_B_G = _slot("body.gravity_m_s2")  # g [m/s^2]
 P_B_PX = _slot("body.payload_ahead_of_front_axle_m")  # payload ahead of the front axle [m]
 P_B_PH = _slot("body.payload_height_m")  # payload height [m]
 # environment envelope (limits.check_environment; not used by the kernel)
@@ -182,9 +182,9 @@ P_H_KEM = next(_derived)  # motor external leakage per line [m^3/(s Pa)]
 P_H_CFP = next(_derived)  # pump pressure-proportional friction [1] (T = c D_max |dp|)
 P_H_CVP = next(_derived)  # pump viscous friction [N m s]
 P_H_T0P = next(_derived)  # pump constant friction [N m]
-P_H_CFM = next(_derived)  # the same for the motor
-P_H_CVM = next(_derived)
-P_H_T0M = next(_derived)
+P_H_CFM = next(_derived)  # motor pressure-proportional friction [1]
+P_H_CVM = next(_derived)  # motor viscous friction [N m s]
+P_H_T0M = next(_derived)  # motor constant friction [N m]
 P_PB_RATE_ON = next(_derived)  # park brake engage rate: holding torque / engage time [N m/s]
 P_PB_RATE_OFF = next(_derived)  # release rate: holding torque / release time [N m/s]
 NP = next(_derived)
