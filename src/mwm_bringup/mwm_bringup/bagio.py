@@ -8,7 +8,6 @@ MCAP reader can decode it.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -47,16 +46,3 @@ def typestore() -> Any:
         types.update(get_types_from_msg(text, f"{INTERFACES}/msg/{name}"))
     ts.register(types)
     return ts
-
-
-def read_messages(
-    bag: str | Path, topics: set[str] | None = None
-) -> Iterator[tuple[str, int, Any]]:
-    """(topic, log time [ns], deserialised message) of a rosbag2 folder, in log-time order."""
-    from rosbags.highlevel import AnyReader
-
-    ts = typestore()
-    with AnyReader([Path(bag)], default_typestore=ts) as reader:
-        conns = [c for c in reader.connections if topics is None or c.topic in topics]
-        for conn, t, raw in reader.messages(connections=conns):
-            yield conn.topic, t, reader.deserialize(raw, conn.msgtype)

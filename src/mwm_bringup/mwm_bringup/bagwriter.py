@@ -143,8 +143,6 @@ class BagWriter:
         self._pending_since = 0.0
         self._start_ns: int | None = None
         self._end_ns = 0
-        self._disk_start_ns = 0
-        self._disk_end_ns = 0
         self._pending_start_ns: int | None = None
         self._pending_end_ns = 0
         self.chunks = 0

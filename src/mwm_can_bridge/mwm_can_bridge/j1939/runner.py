@@ -70,7 +70,6 @@ class RxQueue:
         self.depth_max = 0
         self.age_max = 0.0  # s, since start
         self._period_age_max = 0.0
-        self._period_dropped = 0
         self._reported_dropped = 0
         self.last_drop: float | None = None  # monotonic time of the last loss
 

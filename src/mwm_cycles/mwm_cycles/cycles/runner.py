@@ -21,7 +21,7 @@ MachineState field (the energy balance flattened as ``energy_*``), the operator 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -324,10 +324,3 @@ def run_scenario(
     return RunResult(
         scenario, scenario.drive_mode, driver.status, columns, driver.stops, summary, wall, cfg
     )
-
-
-def run_many(
-    jobs: Sequence[tuple[Scenario, str | None, MachineConfig | None]],
-) -> list[RunResult]:
-    """Run several jobs one after the other (see study.py for parallel runs)."""
-    return [run_scenario(s, m, c) for s, m, c in jobs]
