@@ -53,6 +53,9 @@ LOSS_KEYS: tuple[str, ...] = (
     "loading_work",
 )
 
+# the inputs set_environment writes
+ENV_INPUTS = (L.U_SLOPE, L.U_C1, L.U_C2, L.U_C3, L.U_FR, L.U_FLOAD, L.U_PAYLOAD)
+
 MAX_SLOPE_RAD = 0.6  # about 68 %: the largest body.max_slope_rad (limits.check_environment)
 
 
@@ -191,6 +194,33 @@ class Plant:
     @property
     def time(self) -> float:
         return float(self.x[L.X_TIME])
+
+    @property
+    def step_s(self) -> float:
+        """The fixed integration step [s] (``sim.step_s``; set at construction only)."""
+        return self.dt
+
+    @property
+    def idle_speed(self) -> float:
+        """Engine idle speed [rad/s] (``engine.idle_speed_rpm``): the safe engine request."""
+        return float(self.p[L.P_E_WIDL])
+
+    def set_params(self, values: Mapping[str, float]) -> None:
+        """New validated parameter values at run time; the step cannot change (ValueError)."""
+        packed = pack(values)
+        if float(packed[L.P_DT]) != self.dt:
+            raise ValueError("'sim.step_s' can only be set at start-up")
+        self.params = dict(values)
+        self.p[:] = packed
+
+    def environment_snapshot(self) -> tuple[np.ndarray, str]:
+        """The environment inputs (slope, terrain, f_r, loading force, payload), for
+        ``restore_environment``."""
+        return self.u[list(ENV_INPUTS)].copy(), self.surface
+
+    def restore_environment(self, snapshot: tuple[np.ndarray, str]) -> None:
+        values, self.surface = snapshot
+        self.u[list(ENV_INPUTS)] = values
 
     @property
     def park_brake_applied(self) -> bool:
