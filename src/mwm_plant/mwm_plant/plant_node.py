@@ -3,7 +3,8 @@
 Topics (all names relative, so ``--ros-args -r __ns:=/machine2`` runs a second machine):
   publishes  machine_state     mwm_interfaces/MachineState   every 1/publish_rate_hz
              diagnostics       diagnostic_msgs/DiagnosticArray at 1 Hz
-             /clock            rosgraph_msgs/Clock (lockstep mode only; global by nature)
+             /clock            rosgraph_msgs/Clock (lockstep mode only; global unless remapped:
+                               mwm-graph / the launch file use <namespace>/clock)
   subscribes actuator_command  mwm_interfaces/ActuatorCommand
              work_environment  mwm_interfaces/WorkEnvironment
 Services:    reset             std_srvs/Trigger: machine back to rest at the origin, engine idling
@@ -18,7 +19,7 @@ the node publishes /clock = t_k and machine_state stamped t_k, waits for actuato
 stamped t_k (and work_environment stamped t_k with ``lockstep_wait_environment``), applies them
 and advances one tick. A missing answer is asked for again (state re-published) every
 ``lockstep_retry_s``; after ``lockstep_timeout_s`` the tick proceeds without it (counted), the
-command watchdog then acting in machine time.
+command watchdog then acting in machine time. The rules: ``mwm_common.lockstep.PlantClock``.
 
 Command watchdog: with no valid actuator_command for ``command_timeout_s`` (wall time, or
 machine time in lockstep), and before the first one, the solenoid currents fall to zero (pump to
@@ -36,12 +37,12 @@ rejected with the reason when invalid. Node settings: see ``NODE_PARAMS``.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections import deque
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -52,6 +53,7 @@ from std_srvs.srv import Trigger
 
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError, check_number
+from mwm_common.lockstep import Advance, PlantClock, Publish, Watchdog, ns_of, ns_to_sec_nsec
 from mwm_common.node_main import counting, run_node
 from mwm_interfaces.msg import ActuatorCommand, EnergyBalance, MachineState, WorkEnvironment
 from mwm_plant.physics import ParameterError, Plant, load_params, pack
@@ -115,10 +117,6 @@ def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
         else:
             setattr(msg, k, float(v))
     return msg
-
-
-def _stamp_ns(stamp: Any) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 class PlantNode(Node):
@@ -212,11 +210,10 @@ class PlantNode(Node):
         self.commands = 0
         self.overruns = 0
         self.ticks = 0
-        self.timeouts = 0
         self.lockstep_timeouts = 0
-        self.cmd_timed_out = True  # nothing received yet
-        self.last_cmd_wall = -math.inf
-        self.last_cmd_sim = -math.inf
+        self.numeric_faults = 0  # FloatingPointError in the kernel: plant reset
+        # no valid command for command_timeout_s: wall time, machine time in lockstep
+        self.watchdog = Watchdog(self.command_timeout)
         self.periods: deque[float] = deque(maxlen=6000)  # tick periods of the last minute [s]
         self.kernel_time = 0.0
         self.kernel_ticks = 0
@@ -227,14 +224,15 @@ class PlantNode(Node):
         self._apply_timeout()  # start in the safe state
 
         self.create_timer(1.0, self._publish_diagnostics)
+        self.clock: PlantClock[ActuatorCommand, WorkEnvironment] = PlantClock(
+            self.tick,
+            retry_s=self.lockstep_retry,
+            timeout_s=self.lockstep_timeout,
+            wait_environment=self.lockstep_wait_env,
+            duration_s=self.lockstep_duration,
+            ready=self._graph_connected,
+        )
         if self.lockstep:
-            self.k = 0
-            self.started = False
-            self.pending_cmd: ActuatorCommand | None = None
-            self.pending_env: WorkEnvironment | None = None
-            self.wait_since = 0.0
-            self.last_publish = 0.0
-            self.done = False
             self.create_timer(0.01, self._lockstep_watch)
         else:
             self.last_tick = time.monotonic()
@@ -264,15 +262,19 @@ class PlantNode(Node):
         return out
 
     # ------------------------------------------------------------------ inputs
+    @property
+    def cmd_timed_out(self) -> bool:
+        return self.watchdog.expired
+
+    @property
+    def timeouts(self) -> int:
+        return self.watchdog.expiries
+
     def _on_command(self, msg: ActuatorCommand) -> None:
         if self.lockstep:
-            if not self.started or _stamp_ns(msg.header.stamp) != self._t_ns():
-                return  # answer to another tick (duplicate or late)
-            self.pending_cmd = msg
-            self._lockstep_try_advance()
-            return
-        if self._apply_command(msg):
-            self.last_cmd_wall = time.monotonic()
+            self._lockstep_advance(self.clock.command(ns_of(msg.header.stamp), msg))
+        elif self._apply_command(msg):
+            self._command_valid(time.monotonic())
 
     def _apply_command(self, msg: ActuatorCommand) -> bool:
         """Apply a command, each field saturated to its physical range (counted per field);
@@ -308,22 +310,13 @@ class PlantNode(Node):
                 f"actuator_command saturated to the physical range: {', '.join(clamped)}",
                 throttle_duration_sec=1.0,
             )
-        if self.cmd_timed_out:
-            self.get_logger().info("actuator_command received: watchdog released")
-        self.cmd_timed_out = False
         return True
 
     def _on_environment(self, msg: WorkEnvironment) -> None:
         if self.lockstep:
-            if not self.started or _stamp_ns(msg.header.stamp) != self._t_ns():
-                # environment ahead of the tick is applied when its tick comes; keep the latest
-                if self.started and _stamp_ns(msg.header.stamp) > self._t_ns():
-                    self.pending_env = msg
-                return
-            self.pending_env = msg
-            self._lockstep_try_advance()
-            return
-        self._apply_environment(msg)
+            self._lockstep_advance(self.clock.environment(ns_of(msg.header.stamp), msg))
+        else:
+            self._apply_environment(msg)
 
     def _apply_environment(self, msg: WorkEnvironment) -> bool:
         try:
@@ -357,16 +350,19 @@ class PlantNode(Node):
         )
 
     def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
-        self.plant.reset()
-        self._set_env_params(self.env_params)
-        self._apply_timeout()
-        if self.lockstep:
-            self.k = 0
-            self.started = False
+        self._reset_plant()
         resp.success = True
         resp.message = "plant reset: at rest at the origin, engine idling, first gear"
         self.get_logger().info(resp.message)
         return resp
+
+    def _reset_plant(self) -> None:
+        """At rest at the origin, the environment of the parameters, the safe state; in lockstep
+        the clock starts again at t = 0 (the subscribers see machine time go backwards)."""
+        self.plant.reset()
+        self._set_env_params(self.env_params)
+        self._apply_timeout()
+        self.clock.restart()
 
     def _on_params(self, params: list[Parameter]) -> SetParametersResult:
         """Physics and environment parameters change at run time, validated as a set."""
@@ -386,42 +382,59 @@ class PlantNode(Node):
                 packed = pack(values)
             except (ParameterError, TypeError, ValueError) as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
-            if packed[0] != self.plant.p[0]:
+            if float(values["sim.step_s"]) != self.plant.step_s:
                 return SetParametersResult(
                     successful=False, reason="'sim.step_s' can only be set at start-up"
                 )
         if env:
             new_env = {**self.env_params, **env}
-            saved = self.plant.u.copy(), self.plant.surface
+            saved = self.plant.environment_snapshot()
             try:
                 self._set_env_params(new_env)
             except (ValueError, TypeError) as exc:
-                self.plant.u[:], self.plant.surface = saved
+                self.plant.restore_environment(saved)
                 return SetParametersResult(successful=False, reason=str(exc))
             self.env_params = new_env
             self.get_logger().info(f"environment changed: {env}")
         if packed is not None:
-            self.plant.params = values
-            self.plant.p[:] = packed
+            self.plant.set_params(values)
             self.get_logger().info(f"physics parameters changed: {changes}")
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ watchdog
+    def _command_valid(self, t: float) -> None:
+        """A valid command was applied at t (wall time, or machine time in lockstep)."""
+        if self.watchdog.feed(t):
+            self.get_logger().info("actuator_command received: watchdog released")
+
     def _apply_timeout(self) -> None:
+        """The safe state: currents zero, engine idle, park brake applied."""
         self.plant.set_command(
             pump_current_a=0.0,
             pump_current_b=0.0,
             motor_current=0.0,
-            engine_speed_request=float(self.plant.p[3]),
+            engine_speed_request=self.plant.idle_speed,
             gear_request=0,
             park_brake_release=False,
         )
-        if not self.cmd_timed_out:
-            self.timeouts += 1
+        if self.watchdog.expire():
             self.get_logger().warning(
                 "actuator_command timeout: solenoid currents zero, park brake applied"
             )
-        self.cmd_timed_out = True
+
+    def _advance_plant(self, duration: float) -> None:
+        """Advance the physics; a numeric fault (never seen in the envelope) resets the plant,
+        counted (diagnostics numeric_faults), in real time and in lockstep alike."""
+        t0 = time.perf_counter()
+        try:
+            self.plant.advance(duration)
+        except FloatingPointError as exc:
+            self.numeric_faults += 1
+            self.get_logger().error(f"{exc}; resetting the plant ({self.numeric_faults})")
+            self._reset_plant()
+        self.kernel_time += time.perf_counter() - t0
+        self.kernel_ticks += 1
+        self.ticks += 1
 
     # ------------------------------------------------------------------ real time
     def _realtime_tick(self) -> None:
@@ -431,96 +444,57 @@ class PlantNode(Node):
         self.periods.append(elapsed)
         if elapsed > 1.5 * self.tick:
             self.overruns += 1
-        if not self.cmd_timed_out and now - self.last_cmd_wall > self.command_timeout:
+        if self.watchdog.due(now):
             self._apply_timeout()
-        t0 = time.perf_counter()
-        try:
-            self.plant.advance(min(elapsed, self.max_catch_up))
-        except FloatingPointError as exc:  # pragma: no cover - never seen in the envelope
-            self.get_logger().error(f"{exc}; resetting the plant")
-            self.plant.reset()
-        self.kernel_time += time.perf_counter() - t0
-        self.kernel_ticks += 1
-        self.ticks += 1
+        self._advance_plant(min(elapsed, self.max_catch_up))
         if self.ticks % self.publish_every == 0:
             self._publish_state(self.get_clock().now().to_msg())
 
     # ------------------------------------------------------------------ lockstep
-    def _t_ns(self) -> int:
-        return round(self.k * self.tick * 1e9)
-
-    def _stamp(self) -> Any:
-        from builtin_interfaces.msg import Time
-
-        ns = self._t_ns()
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    def _graph_connected(self) -> bool:
+        return (
+            self.pub_state.get_subscription_count() >= self.lockstep_min_subs
+            and self.count_publishers(self.sub_cmd.topic_name) > 0
+        )
 
     def _lockstep_publish(self) -> None:
-        stamp = self._stamp()
+        sec, nanosec = ns_to_sec_nsec(self.clock.t_ns)
+        stamp = Time(sec=sec, nanosec=nanosec)
         assert self.pub_clock is not None
         self.pub_clock.publish(Clock(clock=stamp))
         self._publish_state(stamp)
-        self.last_publish = time.monotonic()
 
     def _lockstep_watch(self) -> None:
-        if self.done:
-            return
-        now = time.monotonic()
-        if not self.started:
-            if (
-                self.pub_state.get_subscription_count() >= self.lockstep_min_subs
-                and self.count_publishers(self.sub_cmd.topic_name) > 0
-            ):
-                self.started = True
-                self.wait_since = now
-                self.get_logger().info("lockstep: graph connected, starting at t = 0")
-                self._lockstep_publish()
-            return
-        if now - self.wait_since > self.lockstep_timeout:
+        event = self.clock.poll()
+        if event is Publish.START:
+            self.get_logger().info("lockstep: graph connected, starting at t = 0")
+        if isinstance(event, Publish):
+            self._lockstep_publish()  # the first time, or a lost message / late subscriber
+        elif event is not None:
             self.lockstep_timeouts += 1
             self.get_logger().warning(
-                f"lockstep: no answer for t = {self.k * self.tick:.2f} s within "
+                f"lockstep: no answer for t = {event.t:.2f} s within "
                 f"{self.lockstep_timeout} s; going on without it"
             )
-            self._lockstep_advance(force=True)
-        elif now - self.last_publish > self.lockstep_retry:
-            self._lockstep_publish()  # lost message or late subscriber: ask again
+            self._lockstep_advance(event)
 
-    def _env_expected(self) -> bool:
-        return self.lockstep_wait_env
-
-    def _lockstep_try_advance(self) -> None:
-        if self.pending_cmd is None:
+    def _lockstep_advance(self, adv: Advance[ActuatorCommand, WorkEnvironment] | None) -> None:
+        """Tick k is complete (or timed out): apply its answers, advance, publish t_{k+1}."""
+        if adv is None:
             return
-        env = self.pending_env
-        if self._env_expected() and (env is None or _stamp_ns(env.header.stamp) != self._t_ns()):
-            return
-        self._lockstep_advance(force=False)
-
-    def _lockstep_advance(self, force: bool) -> None:
-        t_now = self.k * self.tick
-        env = self.pending_env
-        if env is not None and _stamp_ns(env.header.stamp) <= self._t_ns():
-            self._apply_environment(env)
-            self.pending_env = None
-        if self.pending_cmd is not None and self._apply_command(self.pending_cmd):
-            self.last_cmd_sim = t_now
-        self.pending_cmd = None
-        if not self.cmd_timed_out and t_now - self.last_cmd_sim >= self.command_timeout - 1e-9:
+        if adv.environment is not None:
+            self._apply_environment(adv.environment)
+        if adv.command is not None and self._apply_command(adv.command):
+            self._command_valid(adv.t)
+        if self.watchdog.due(adv.t):
             self._apply_timeout()
-        t0 = time.perf_counter()
-        self.plant.advance(self.tick)
-        self.kernel_time += time.perf_counter() - t0
-        self.kernel_ticks += 1
-        self.ticks += 1
-        self.k += 1
-        self.wait_since = time.monotonic()
-        if self.lockstep_duration > 0.0 and self.k * self.tick >= self.lockstep_duration - 1e-9:
-            self._lockstep_publish()
-            self.done = True
+        self._advance_plant(self.tick)
+        if not self.clock.started:
+            return  # a numeric fault reset the plant: the clock starts again at t = 0
+        self._lockstep_publish()
+        if adv.done:
             self.get_logger().info(f"lockstep: {self.lockstep_duration} s done")
             raise SystemExit(0)
-        self._lockstep_publish()
 
     # ------------------------------------------------------------------ outputs
     def _publish_state(self, stamp: Any) -> None:
@@ -611,6 +585,7 @@ class PlantNode(Node):
             "overspeed": "; ".join(over) or "none",
             "axle_lifted": " ".join(lifted) or "none",
             "lockstep_timeouts": str(self.lockstep_timeouts),
+            "numeric_faults": str(self.numeric_faults),
             "energy_balance_error_j": f"{st['energy']['balance_error']:.1f}",
         }
         status = DiagnosticStatus(
