@@ -52,6 +52,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data
 
 from mwm_common.counters import SequenceGaps
+from mwm_common.lockstep import Responder, ns_of, ns_to_seconds
 from mwm_common.node_main import check_declared, counting, run_node
 from mwm_hst_controller.control import (
     ControllerOutput,
@@ -103,10 +104,6 @@ def feedback_from_msg(msg: MachineState) -> PlantFeedback:
     )
 
 
-def _stamp_ns(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-
-
 class ControllerNode(Node):
     """The HST controller node."""
 
@@ -145,9 +142,13 @@ class ControllerNode(Node):
         )
         self.lockstep = bool(self.get_parameter("lockstep").value)
         self.lockstep_wait_operator = bool(self.get_parameter("lockstep_wait_operator").value)
-        self._ls_states: dict[int, MachineState] = {}
-        self._ls_ops: dict[int, OperatorCommand] = {}
-        self._ls_done: dict[int, ActuatorCommand] = {}
+        # lockstep: one command per machine_state stamp (with the operator_input of that stamp)
+        self._lockstep: Responder[ActuatorCommand] = Responder(
+            ("state", "operator"),
+            self._lockstep_step,
+            required=("state", "operator") if self.lockstep_wait_operator else ("state",),
+            on_backwards=self._follow_plant_reset,
+        )
 
         # 2. declare everything; command-line / --params-file overrides win over the file
         # dynamic typing: an integer (1600) is accepted for a float parameter; the values are
@@ -184,7 +185,6 @@ class ControllerNode(Node):
         self._invalid_state = False
         self._ticks = 0
         self._last_shift_event = ""
-        self._ls_last_key: int | None = None  # lockstep: the latest machine_state stamp [ns]
         self.plant_resets = 0  # machine time went backwards (plant restarted / reset)
         self.gaps = {"operator_input": SequenceGaps(), "machine_state": SequenceGaps()}
         self._lost_reported = 0
@@ -325,68 +325,40 @@ class ControllerNode(Node):
             self.get_logger().info("operator input back")
         self._op_stale = False
         if self.lockstep:
-            key = _stamp_ns(msg)
-            self._ls_ops[key] = op
-            self._lockstep_try(key)
+            self._lockstep_offer("operator", msg, op)
 
     def _on_state(self, msg: MachineState) -> None:
         self._state = msg
         self._state_t = self._now()
         if self.lockstep:
-            key = _stamp_ns(msg)
-            if self._ls_last_key is not None and key < self._ls_last_key:
-                self._follow_plant_reset(self._ls_last_key, key)
-            self._ls_last_key = key
-            done = self._ls_done.get(key)
-            if done is not None:  # the plant asks again: same answer
-                self._pub_cmd.publish(done)
-                return
-            self._ls_states[key] = msg
-            self._lockstep_try(key)
+            self._lockstep_offer("state", msg, msg)
 
-    def _follow_plant_reset(self, last: int, key: int) -> None:
-        """Machine time went backwards: a new plant (restart, reset) begins again. Start afresh,
-        so that no t_k of the new run is answered from the old run's cache."""
+    def _lockstep_offer(self, name: str, msg: Any, value: Any) -> None:
+        """A state or operator input of the lockstep: publish the command it completes, or the
+        cached one when the plant asks again for a state already answered."""
+        cmd = self._lockstep.offer(name, ns_of(msg.header.stamp), value)
+        if cmd is not None:
+            self._pub_cmd.publish(cmd)
+
+    def _follow_plant_reset(self, last: int, key: int) -> bool:
+        """Machine time went backwards: a new plant (restart, reset) begins again. Start afresh
+        (the Responder cleared its caches), so that no t_k of the new run is answered from the
+        old run's cache."""
         self.plant_resets += 1
-        self._ls_states.clear()
-        self._ls_done.clear()
-        for k in [k for k in self._ls_ops if k > key]:  # the old run's; op(t_k) may be early
-            del self._ls_ops[k]
         self.controller.reset()
         self.get_logger().warning(
-            f"machine time went backwards from {last * 1e-9:.3f} s to {key * 1e-9:.3f} s "
-            "(plant restarted or reset): controller reset, lockstep caches cleared"
+            f"machine time went backwards from {ns_to_seconds(last):.3f} s to "
+            f"{ns_to_seconds(key):.3f} s (plant restarted or reset): controller reset, "
+            "lockstep caches cleared"
         )
+        return True
 
-    def _lockstep_try(self, key: int) -> None:
-        state = self._ls_states.get(key)
-        if state is None or key in self._ls_done:
-            return
-        op = self._ls_ops.get(key)
-        if op is None:
-            if self.lockstep_wait_operator:
-                return
-            op = self._op
-        self._stale = False
-        try:
-            out = self.controller.update(key * 1e-9, op, feedback_from_msg(state))
-            self._invalid_state = out.safe_state
-        except Exception as e:  # noqa: BLE001 - never crash the control loop
-            self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
-            out = self.controller.safe_output(stale=False)
-            self._invalid_state = True
-        self._out = out
-        if out.shift_event:
-            self._last_shift_event = out.shift_event
-            self.get_logger().info(f"gear: {out.shift_event} -> {out.gear_request}")
-        self._ticks += 1
-        msg = self._command_msg(out)
-        msg.header.stamp = state.header.stamp
-        self._pub_cmd.publish(msg)
-        self._ls_done[key] = msg
-        for d in (self._ls_states, self._ls_ops, self._ls_done):
-            for k in [k for k in d if k < key - 50_000_000]:  # keep the last few ticks
-                del d[k]
+    def _lockstep_step(self, key: int, inputs: dict[str, Any]) -> ActuatorCommand:
+        """The command for machine_state(t_k) (and operator_input(t_k) when it came; else the
+        latest good one) with t = t_k, stamped like the state."""
+        state: MachineState = inputs["state"]
+        op = inputs.get("operator", self._op)
+        return self._control_step(ns_to_seconds(key), op, state, state.header.stamp)
 
     # -- control step --------------------------------------------------------------------------
 
@@ -397,7 +369,6 @@ class ControllerNode(Node):
             or self._state_t is None
             or t - self._state_t > self.node_params.state_timeout_s
         )
-        self._invalid_state = False
         timeout = self.node_params.operator_timeout_s
         if (
             timeout > 0.0
@@ -411,28 +382,44 @@ class ControllerNode(Node):
             self.get_logger().warning(
                 f"no operator input for {timeout:g} s: neutral with the hold brake"
             )
-        if stale or self._state is None:
+        # nobody in the cab (no good input yet, or it timed out): park brake applied
+        lost = self._op_stale or not self._op_received
+        stamp = self.get_clock().now().to_msg()
+        state = None if stale else self._state
+        self._pub_cmd.publish(self._control_step(t, self._op, state, stamp, operator_lost=lost))
+
+    def _control_step(
+        self,
+        t: float,
+        op: OperatorCommand,
+        state: MachineState | None,
+        stamp: Any,
+        *,
+        operator_lost: bool = False,
+    ) -> ActuatorCommand:
+        """One control step at t, in lockstep and in real time: the command stamped ``stamp``;
+        the safe output when ``state`` is None (stale) or the step fails."""
+        self._invalid_state = False
+        if state is None:
             out = self.controller.safe_output(stale=True)
         else:
             try:
-                fb = feedback_from_msg(self._state)
-                # nobody in the cab (no good input yet, or it timed out): park brake applied
-                lost = self._op_stale or not self._op_received
-                out = self.controller.update(t, self._op, fb, operator_lost=lost)
+                fb = feedback_from_msg(state)
+                out = self.controller.update(t, op, fb, operator_lost=operator_lost)
                 self._invalid_state = out.safe_state
             except Exception as e:  # noqa: BLE001 - never crash the control loop
                 self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
                 out = self.controller.safe_output(stale=False)
                 self._invalid_state = True
-        self._stale = stale
+        self._stale = state is None
         self._out = out
         if out.shift_event:
             self._last_shift_event = out.shift_event
             self.get_logger().info(f"gear: {out.shift_event} -> {out.gear_request}")
         self._ticks += 1
         msg = self._command_msg(out)
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._pub_cmd.publish(msg)
+        msg.header.stamp = stamp
+        return msg
 
     @staticmethod
     def _command_msg(out: ControllerOutput) -> ActuatorCommand:
