@@ -23,10 +23,7 @@ from mwm_bringup.bagcheck import open_recording
 from mwm_bringup.bagio import typestore
 from mwm_bringup.graph import GraphConfig
 from mwm_bringup.run import run_graph
-
-
-def _ns(stamp: object) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)  # type: ignore[attr-defined]
+from mwm_common.lockstep import ns_of
 
 
 def main() -> int:
@@ -54,11 +51,11 @@ def main() -> int:
             continue
         msg = ts.deserialize_cdr(raw, rec.types[topic])
         if topic.endswith("/machine_state"):
-            states.append(_ns(msg.header.stamp))
+            states.append(ns_of(msg.header.stamp))
         elif topic.endswith("/diagnostics"):
             for st in msg.status:
                 if "plant" in st.name:
-                    diags.append((_ns(msg.header.stamp), {kv.key: kv.value for kv in st.values}))
+                    diags.append((ns_of(msg.header.stamp), {kv.key: kv.value for kv in st.values}))
     t_d, last = diags[-1]
     published = int(last["states_published"])
     recorded = sum(1 for s in states if s <= t_d)

@@ -27,6 +27,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from mwm_common.lockstep import ns_of
+
 from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
 from .bagio import typestore
 
@@ -44,10 +46,6 @@ def _flat(msg: Any, prefix: str = "") -> dict[str, Any]:
         elif isinstance(v, (bool, int, float, str)):
             out[f"{prefix}{f.name}"] = v
     return out
-
-
-def _stamp(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 class DamagedRecording(RecordingError):
@@ -120,7 +118,7 @@ def load_columns(
             continue
         counts[base] = counts.get(base, 0) + 1
         if base == "machine_state":
-            stamp = _stamp(msg)
+            stamp = ns_of(msg.header.stamp)
             if stamp in seen:  # a lockstep retry repeats a state: keep the first
                 counts["machine_state_repeats"] = counts.get("machine_state_repeats", 0) + 1
                 continue

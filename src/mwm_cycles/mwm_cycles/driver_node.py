@@ -61,6 +61,7 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError, check_number
+from mwm_common.lockstep import Responder, ns_of, ns_to_seconds
 from mwm_common.node_main import check_declared, counting, run_node
 from mwm_cycles.cycles.metrics import summarize
 from mwm_cycles.cycles.operator import (
@@ -69,7 +70,7 @@ from mwm_cycles.cycles.operator import (
     OperatorInputData,
     ScenarioDriver,
 )
-from mwm_cycles.cycles.runner import Recorder, stamp_seconds
+from mwm_cycles.cycles.runner import Recorder
 from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
 from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
 
@@ -195,7 +196,11 @@ class DriverNode(Node):
         self.finished = False
         self.exit_code = 0
         self.states = 0
-        self.repeats = 0  # states with the stamp of the last one (the plant asked again)
+        # one step per machine time; a state with the stamp of the last one (the plant asked
+        # again) gets the same answer; machine time going backwards aborts the run
+        self.responder: Responder[DriverStep] = Responder(
+            ("state",), self._step, on_backwards=self._time_went_backwards
+        )
         self.abort_reason = ""
         self.gaps = SequenceGaps()
         self._last_progress = time.monotonic()  # wall time of the last new machine time
@@ -225,26 +230,31 @@ class DriverNode(Node):
 
     # -- states ---------------------------------------------------------------------------------
 
+    @property
+    def repeats(self) -> int:
+        """States with the stamp of the last one (the plant asked again)."""
+        return self.responder.repeats
+
     def _on_state(self, msg: MachineState) -> None:
         if self.finished:
             return
-        if self.lockstep:
-            key = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-            t = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        else:
-            t = float(msg.sim_time)
-            key = round(t * 1e9)
-        if key == self.last_key:
-            self.repeats += 1
-            if self.lockstep:
-                self._publish(msg.header.stamp)  # the plant asks again: same answer
-            return
-        if self.last_key is not None and key < self.last_key:
-            self.abort(
-                f"machine time went backwards from {self.last_key * 1e-9:.3f} s to "
-                f"{key * 1e-9:.3f} s (plant restarted or reset); the cycle cannot continue"
-            )
-            return
+        # lockstep: the stamp is the machine time; real time: the state's own sim_time
+        key = ns_of(msg.header.stamp) if self.lockstep else round(float(msg.sim_time) * 1e9)
+        step = self.responder.offer("state", key, msg)
+        if step is not None and self.lockstep:
+            self._publish(msg.header.stamp)  # a new state, or the plant asks again
+
+    def _time_went_backwards(self, last: int, key: int) -> bool:
+        self.abort(
+            f"machine time went backwards from {ns_to_seconds(last):.3f} s to "
+            f"{ns_to_seconds(key):.3f} s (plant restarted or reset); the cycle cannot continue"
+        )
+        return False
+
+    def _step(self, key: int, inputs: dict[str, Any]) -> DriverStep:
+        """The driver's step on the state of a new machine time."""
+        msg: MachineState = inputs["state"]
+        t = ns_to_seconds(key) if self.lockstep else float(msg.sim_time)
         self.last_key = key
         self._last_progress = time.monotonic()
         self.states += 1
@@ -269,8 +279,7 @@ class DriverNode(Node):
                 self._finish()
         self.last = st
         self.last_stamp = msg.header.stamp
-        if self.lockstep:
-            self._publish(msg.header.stamp)
+        return self.step
 
     def _publish(self, stamp: Any) -> None:
         if self.step is None:

@@ -9,8 +9,9 @@ from typing import Any
 
 import pytest
 
+from mwm_common.lockstep import tick_time
 from mwm_cycles.cycles.operator import ScenarioDriver
-from mwm_cycles.cycles.runner import RunResult, run_scenario, tick_time
+from mwm_cycles.cycles.runner import RunResult, run_scenario
 from mwm_cycles.cycles.scenario import load_scenario
 
 TOL = 0.5  # [m] stop tolerance of the issue

@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from mwm_common.lockstep import TICK_S, tick_time
 from mwm_hst_controller.control import (
     ControllerParams,
     HstController,
@@ -48,21 +49,7 @@ from .metrics import summarize
 from .operator import ScenarioDriver, StopRecord
 from .scenario import Scenario
 
-DT = 0.01  # controller / operator period [s] (100 Hz)
-
-
-def tick_time(k: int, dt: float = DT) -> float:
-    """Machine time of tick k [s] as the lockstep graph sees it: the plant stamps tick k with
-    the integer nanoseconds ``round(k * dt * 1e9)``, the controller and the driver node turn a
-    stamp into ``ns * 1e-9``. The offline runner passes these very floats to the controller and
-    the driver, so that a lockstep run through the graph is the same run bit for bit."""
-    return stamp_seconds(0, round(k * dt * 1e9))
-
-
-def stamp_seconds(sec: int, nanosec: int) -> float:
-    """A ROS time stamp in seconds: integer nanoseconds times 1e-9 (as controller_node does)."""
-    return (int(sec) * 1_000_000_000 + int(nanosec)) * 1e-9
-
+DT = TICK_S  # controller / operator period [s] (100 Hz): the lockstep tick
 
 ProgressFn = Callable[[float, float], None]
 """``progress(t, time_limit)`` called about once per simulated second."""
@@ -294,7 +281,7 @@ def run_scenario(
     out = None
     next_report = 1.0
     while True:
-        t = tick_time(k)
+        t = tick_time(k, DT)  # what a lockstep node computes from the stamp of tick k
         st = plant.state()
         if first is None:
             first = st
