@@ -7,8 +7,10 @@ parameter come from mwm_bringup.graph, the same description `mwm-graph` starts a
 Arguments: namespace, scenario ('' = no driver), drive_mode (normal | optimal | '' = scenario's),
 lockstep (true: deterministic sim time; false: real time), controller (node | can),
 plant_params, controller_params, can_params (parameter files), record (rosbag2 folder, '' = off),
-summary_file. With a scenario, the launch shuts down when the driver exits; it also shuts down
-when any other node exits (a crash or a bad parameter ends the run instead of leaving it hanging).
+summary_file. In a namespace every node's /clock is remapped to <namespace>/clock, so that
+lockstep machines in two namespaces of one domain keep their own clocks. With a scenario, the
+launch shuts down when the driver exits; it also shuts down when any other node exits (a crash
+or a bad parameter ends the run instead of leaving it hanging).
 """
 
 from launch import LaunchDescription
@@ -18,7 +20,7 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from mwm_bringup.graph import GraphConfig, graph_nodes
+from mwm_bringup.graph import GraphConfig, graph_nodes, remappings
 
 ARGS = {
     "namespace": ("", "namespace of this machine's nodes, e.g. /machine2"),
@@ -56,6 +58,7 @@ def _nodes(context, *_args, **_kwargs):
             name=spec.name,
             namespace=cfg.namespace or None,
             parameters=[*spec.param_files, spec.parameters],
+            remappings=remappings(cfg.namespace),
             output="screen",
         )
         actions.append(node)

@@ -1,7 +1,8 @@
 """The emulator's node graph as data: one description for the launch file and for `mwm-graph`.
 
 ``graph_nodes(GraphConfig(...))`` returns the nodes of one machine (plant, controller or CAN
-bridge, scenario driver, recorder) with their parameters; ``launch/mwm_graph.launch.py`` turns
+bridge, scenario driver, recorder) with their parameters and, in a namespace, the remapping of
+``/clock`` to the namespace's own clock (``remappings``); ``launch/mwm_graph.launch.py`` turns
 them into launch_ros ``Node`` actions for ``ros2 launch``, and :mod:`mwm_bringup.run` starts the
 very same list as processes where ros2launch is not installed. No ROS import here.
 """
@@ -27,11 +28,28 @@ class NodeSpec:
         args = ["--ros-args", "-r", f"__node:={self.name}"]
         if namespace:
             args += ["-r", f"__ns:={namespace}"]
+        for src, dst in remappings(namespace):
+            args += ["-r", f"{src}:={dst}"]
         for f in self.param_files:
             args += ["--params-file", f]
         for k, v in self.parameters.items():
             args += ["-p", f"{k}:={_param_literal(v)}"]
         return args
+
+
+def clock_topic(namespace: str) -> str:
+    """The clock of one machine's graph: ``/clock`` at the root, ``<namespace>/clock`` in a
+    namespace, so that lockstep machines in two namespaces of one domain keep their own clocks
+    (plant_node publishes it, every node with use_sim_time follows it)."""
+    return f"{namespace.rstrip('/')}/clock" if namespace.strip("/") else "/clock"
+
+
+def remappings(namespace: str) -> list[tuple[str, str]]:
+    """Topic remappings of every node of a graph in ``namespace`` (the launch file's and
+    mwm-graph's): ``/clock`` to the namespace's clock. rclpy's TimeSource subscribes ``/clock``
+    through the node, so the remapping moves the sim-time clock of the node as well."""
+    clock = clock_topic(namespace)
+    return [] if clock == "/clock" else [("/clock", clock)]
 
 
 def _param_literal(v: Any) -> str:

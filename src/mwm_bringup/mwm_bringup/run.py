@@ -5,7 +5,9 @@
               [--controller node|can] [--duration S] [--analyze]
 
 The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.launch.py``
-(see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With a scenario
+(see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With
+``--namespace /m2`` every node's /clock is remapped to /m2/clock: lockstep machines in two
+namespaces of one domain keep their own clocks. With a scenario
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
 (SIGINT, then SIGTERM, then SIGKILL) and, with ``--analyze``, prints the analysis of the
 recording. Without a scenario it runs until Ctrl-C or ``--duration``.
@@ -175,7 +177,9 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="wall-clock real time instead of the deterministic lockstep",
     )
-    ap.add_argument("--namespace", default="")
+    ap.add_argument(
+        "--namespace", default="", help="namespace of the machine's nodes and of its clock"
+    )
     ap.add_argument("--controller", default="node", choices=["node", "can"])
     ap.add_argument("--plant-params", default="")
     ap.add_argument("--controller-params", default="")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from mwm_bringup.graph import GraphConfig, graph_nodes
+from mwm_bringup.graph import GraphConfig, clock_topic, graph_nodes, remappings
 
 LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "mwm_graph.launch.py"
 
@@ -68,3 +68,16 @@ def test_launch_file_declares_every_config_field() -> None:
     keys = {k.value for k in args.value.keys}  # type: ignore[union-attr]
     fields = set(GraphConfig.__dataclass_fields__)
     assert keys == fields
+
+
+def test_a_namespace_has_its_own_clock() -> None:
+    assert clock_topic("") == clock_topic("/") == "/clock"
+    assert clock_topic("/m2") == clock_topic("/m2/") == "/m2/clock"
+    assert clock_topic("/site/m2") == "/site/m2/clock"
+    assert remappings("") == []
+    assert remappings("/m2") == [("/clock", "/m2/clock")]
+    for node in graph_nodes(GraphConfig(namespace="/m2", record="/tmp/x")):
+        args = node.ros_args("/m2")
+        assert args[3:7] == ["-r", "__ns:=/m2", "-r", "/clock:=/m2/clock"], node.name
+    assert "/clock:=/clock" not in " ".join(graph_nodes(GraphConfig())[0].ros_args(""))
+    assert "remappings=remappings(cfg.namespace)" in LAUNCH.read_text()  # the launch file too
