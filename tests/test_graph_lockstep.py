@@ -9,14 +9,13 @@ same machine, to the last bit.
 from __future__ import annotations
 
 import pytest
+from helpers.lockstep import StampedAnswers, offline_run, operator_input
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
-from mwm_hst_controller.control import HstController, OperatorCommand, PlantFeedback
-from mwm_interfaces.msg import OperatorInput
-from mwm_plant.physics import Plant
+from mwm_hst_controller.control import OperatorCommand
 
 pytestmark = pytest.mark.ros_graph
 TICKS = 600
@@ -28,10 +27,6 @@ def operator(k: int) -> OperatorCommand:
     if k < 450:
         return OperatorCommand(direction=1, accelerator_pedal=0.2, brake_pedal=0.5)
     return OperatorCommand(direction=-1, accelerator_pedal=0.5)
-
-
-def t_of(k: int) -> float:
-    return round(k * 0.01 * 1e9) * 1e-9  # the stamp of tick k, as the nodes see it
 
 
 def test_plant_and_controller_lockstep_equal_offline(
@@ -55,35 +50,11 @@ def test_plant_and_controller_lockstep_equal_offline(
         {"lockstep": True, "use_sim_time": True},
     )
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
-        sent: dict[int, OperatorInput] = {}
-        seen: list = []
-
-        def drive() -> None:
-            for s in probe.states[len(seen) :]:
-                seen.append(s)
-                key = s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
-                if key not in sent:
-                    op = operator(round(key / 1e7))
-                    m = OperatorInput(
-                        direction=op.direction,
-                        accelerator_pedal=op.accelerator_pedal,
-                        brake_pedal=op.brake_pedal,
-                    )
-                    m.header.stamp = s.header.stamp
-                    sent[key] = m
-                probe.pub_op.publish(sent[key])
-
-        probe.wait_for(lambda: len(sent) > TICKS, timeout=180, action=drive, every=0.001)
+        drive = StampedAnswers(probe, lambda k: operator_input(operator(k)), probe.pub_op.publish)
+        probe.wait_for(lambda: len(drive.sent) > TICKS, timeout=180, action=drive, every=0.001)
         live = {round(s.sim_time * 100): s for s in probe.states}
 
-    pl = Plant()
-    ctl = HstController()
-    for k in range(TICKS):
-        st = pl.state()
-        out = ctl.update(t_of(k), operator(k), PlantFeedback.from_state(st))
-        pl.set_command(**out.command_kwargs())
-        pl.advance(0.01)
-    off = pl.state()
+    off = offline_run(operator, TICKS)
     s = live[TICKS]
     assert off["position"] > 2.0  # it drove, braked and reversed
     assert s.sim_time == pytest.approx(off["sim_time"], abs=1e-9)

@@ -12,17 +12,15 @@ from __future__ import annotations
 
 import re
 import signal
-from typing import Any
 
 import pytest
+from helpers.lockstep import StampedAnswers, key_of, offline_run, operator_input
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
-from mwm_hst_controller.control import HstController, OperatorCommand, PlantFeedback
-from mwm_interfaces.msg import OperatorInput
-from mwm_plant.physics import Plant
+from mwm_hst_controller.control import OperatorCommand
 
 pytestmark = [pytest.mark.ros_graph, pytest.mark.timeout(240)]
 KILL_AT = 1.0  # [s] machine time of the old run at the kill
@@ -34,14 +32,6 @@ def operator(k: int) -> OperatorCommand:
     if k < 120:
         return OperatorCommand(direction=1, accelerator_pedal=0.9)
     return OperatorCommand(direction=1, accelerator_pedal=0.3, brake_pedal=0.2)
-
-
-def t_of(k: int) -> float:
-    return round(k * 0.01 * 1e9) * 1e-9
-
-
-def key_of(s: Any) -> int:
-    return int(s.header.stamp.sec) * 10**9 + int(s.header.stamp.nanosec)
 
 
 def test_plant_restart_ends_driver_and_controller_follows(
@@ -82,39 +72,16 @@ def test_plant_restart_ends_driver_and_controller_follows(
         assert m is not None, aborted[0]
         assert t_old - 0.05 <= float(m.group(1)) <= t_old + 5e-4  # its last state before the kill
 
-        sent: dict[int, OperatorInput] = {}
-        seen: list[Any] = []
-
-        def drive() -> None:
-            new = probe.states[n_old:]
-            for s in new[len(seen) :]:
-                seen.append(s)
-                key = key_of(s)
-                if key not in sent:
-                    op = operator(round(key / 1e7))
-                    m = OperatorInput(
-                        direction=op.direction,
-                        accelerator_pedal=op.accelerator_pedal,
-                        brake_pedal=op.brake_pedal,
-                    )
-                    m.header.stamp = s.header.stamp
-                    sent[key] = m
-                probe.pub_op.publish(sent[key])
-
-        probe.wait_for(lambda: len(sent) > TICKS, timeout=120, action=drive, every=0.001)
+        drive = StampedAnswers(
+            probe, lambda k: operator_input(operator(k)), probe.pub_op.publish, start=n_old
+        )
+        probe.wait_for(lambda: len(drive.sent) > TICKS, timeout=120, action=drive, every=0.001)
         live = {key_of(s): s for s in probe.states[n_old:]}
         probe.wait_for(lambda: bool(probe.last_diag("HST controller")), timeout=10)
         resets = int(probe.last_diag("HST controller")["plant_resets"])
     assert ctl.running, ctl.output
 
-    pl = Plant()
-    c = HstController()
-    for k in range(TICKS):
-        st = pl.state()
-        out = c.update(t_of(k), operator(k), PlantFeedback.from_state(st))
-        pl.set_command(**out.command_kwargs())
-        pl.advance(0.01)
-    off = pl.state()
+    off = offline_run(operator, TICKS)
     s = live[TICKS * 10_000_000]
     assert off["position"] > 1.0
     assert (s.position, s.velocity, s.fuel_used, s.engine_speed) == (

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import signal
 import time
+from collections.abc import Callable
 from typing import Any
 
 import pytest
@@ -19,6 +20,17 @@ pytestmark = pytest.mark.ros_graph
 TIMEOUT = 0.1
 
 
+def cab(probe: RosProbe) -> Callable[[], None]:
+    """An operator driving forward at 0.8 pedal: publishes one operator_input per call."""
+    op = OperatorInput(direction=1, accelerator_pedal=0.8)
+
+    def drive() -> None:
+        op.header.stamp = probe.node.get_clock().now().to_msg()
+        probe.pub_op.publish(op)
+
+    return drive
+
+
 def test_killed_controller_pump_neutral_machine_at_rest(
     procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
 ) -> None:
@@ -26,12 +38,7 @@ def test_killed_controller_pump_neutral_machine_at_rest(
     spawn_node(procs, workspace, "mwm_plant", "plant_node", ns, {"command_timeout_s": TIMEOUT})
     ctl = spawn_node(procs, workspace, "mwm_hst_controller", "controller_node", ns)
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
-        op = OperatorInput(direction=1, accelerator_pedal=0.8)
-
-        def drive() -> None:
-            op.header.stamp = probe.node.get_clock().now().to_msg()
-            probe.pub_op.publish(op)
-
+        drive = cab(probe)
         probe.wait_for(
             lambda: probe.states and probe.commands and probe.states[-1].velocity > 1.0,
             timeout=60,
@@ -68,12 +75,7 @@ def test_silent_cab_neutral_and_hold(
         procs, workspace, "mwm_hst_controller", "controller_node", ns, {"operator_timeout_s": 0.5}
     )
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
-        op = OperatorInput(direction=1, accelerator_pedal=0.8)
-
-        def drive() -> None:
-            op.header.stamp = probe.node.get_clock().now().to_msg()
-            probe.pub_op.publish(op)
-
+        drive = cab(probe)
         probe.wait_for(
             lambda: probe.states and probe.states[-1].velocity > 1.0, timeout=60, action=drive
         )

@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 
 import pytest
+from helpers.lockstep import StampedAnswers
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe, diag_values
@@ -150,20 +151,9 @@ def test_lockstep_equals_offline_library(
             park_brake_release=k < 350,  # applied for the last 0.5 s: live == offline still
         )
 
-    answered: dict[int, object] = {}
-    seen: list = []
-
-    def on_state() -> None:
-        for s in probe.states[len(seen) :]:
-            seen.append(s)
-            key = s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
-            if key not in answered:  # a repeated state (retry) gets the same answer again
-                cmd = probe.command(**schedule(round(key / 1e7)))
-                cmd.header.stamp = s.header.stamp
-                answered[key] = cmd
-            probe.pub_cmd.publish(answered[key])
-
-    probe.wait_for(lambda: len(answered) >= 400, timeout=120, action=on_state, every=0.001)
+    # a repeated state (retry) gets the same answer again
+    answer = StampedAnswers(probe, lambda k: probe.command(**schedule(k)), probe.pub_cmd.publish)
+    probe.wait_for(lambda: len(answer.sent) >= 400, timeout=120, action=answer, every=0.001)
     by_t = {}
     for s in probe.states:
         by_t.setdefault(round(s.sim_time * 100), s)
