@@ -210,7 +210,6 @@ class PlantNode(Node):
         self.commands = 0
         self.overruns = 0
         self.ticks = 0
-        self.lockstep_timeouts = 0
         self.numeric_faults = 0  # FloatingPointError in the kernel: plant reset
         # no valid command for command_timeout_s: wall time, machine time in lockstep
         self.watchdog = Watchdog(self.command_timeout)
@@ -269,6 +268,10 @@ class PlantNode(Node):
     @property
     def timeouts(self) -> int:
         return self.watchdog.expiries
+
+    @property
+    def lockstep_timeouts(self) -> int:
+        return self.clock.timeouts
 
     def _on_command(self, msg: ActuatorCommand) -> None:
         if self.lockstep:
@@ -471,7 +474,6 @@ class PlantNode(Node):
         if isinstance(event, Publish):
             self._lockstep_publish()  # the first time, or a lost message / late subscriber
         elif event is not None:
-            self.lockstep_timeouts += 1
             self.get_logger().warning(
                 f"lockstep: no answer for t = {event.t:.2f} s within "
                 f"{self.lockstep_timeout} s; going on without it"
