@@ -18,10 +18,11 @@ is not carried); a nested message is a nested dataclass (``MachineState.energy``
 from __future__ import annotations
 
 import dataclasses
+import operator
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Annotated, Any, ClassVar, Self
+from typing import Annotated, Any, ClassVar, Self, TypeVar
 
 INTERFACES = "mwm_interfaces"
 NS_PER_S = 1_000_000_000
@@ -52,35 +53,68 @@ def ns_to_stamp(ns: int) -> tuple[int, int]:
 @dataclass(frozen=True)
 class _Field:
     name: str
-    ros_type: str  # as the .msg file spells it
-    convert: Callable[[Any], Any]
+    ros_type: str  # as the .msg file spells it ("" for a subclass's own field)
+    convert: Callable[[Any], Any]  # to the field's type (from_dict)
     nested: type[Message] | None = None
     stamp: bool = False
 
 
-_PLANS: dict[type, tuple[_Field, ...]] = {}
+class _Spec:
+    """What converting a message dataclass (or a subclass of one) needs, computed once."""
+
+    def __init__(self, cls: type) -> None:
+        hints = typing.get_type_hints(cls, include_extras=True)
+        fields: list[_Field] = []
+        for f in dataclasses.fields(cls):
+            hint = hints[f.name]
+            if typing.get_origin(hint) is Annotated:
+                base, ros = typing.get_args(hint)
+                fields.append(_Field(f.name, ros, base, stamp=ros == "std_msgs/Header"))
+            elif isinstance(hint, type) and issubclass(hint, Message):
+                fields.append(_Field(f.name, hint.__name__, hint.from_dict, nested=hint))
+            elif hint in _PLAIN_TYPES:
+                fields.append(_Field(f.name, _PLAIN_TYPES[hint], hint))
+            else:  # a subclass's own field (ControllerOutput.shift_event, ...)
+                fields.append(_Field(f.name, "", lambda v: v))
+        self.fields = tuple(fields)
+        self.items = tuple((f.name, f.nested) for f in fields)
+        self.stamp = next((f.name for f in fields if f.stamp), None)
+        self.nested = tuple((f.name, f.nested) for f in fields if f.nested is not None)
+        plain = [f.name for f in fields if not f.stamp]
+        self.get_plain = operator.attrgetter(*plain) if len(plain) > 1 else None
+        self.plain = tuple(plain)
+        self.convert = {f.name: f.convert for f in fields if f.nested is None}
+        self.defaults: dict[str, Any] = {
+            d.name: d.default if d.default_factory is dataclasses.MISSING else d.default_factory()
+            for d in dataclasses.fields(cls)
+        }
+        self.flat_keys: list[str] = []
+        for fl in fields:
+            if fl.nested is not None:
+                self.flat_keys += [f"{fl.name}_{k}" for k in _spec(fl.nested).flat_keys]
+            else:
+                self.flat_keys.append(fl.name)
+        self.known = frozenset(self.flat_keys) | {fl.name for fl in fields}
 
 
-def _plan(cls: type) -> tuple[_Field, ...]:
-    """The fields of a message dataclass (or a subclass of one) with what converting needs."""
-    plan = _PLANS.get(cls)
-    if plan is not None:
-        return plan
-    hints = typing.get_type_hints(cls, include_extras=True)
-    out = []
-    for f in dataclasses.fields(cls):
-        hint = hints[f.name]
-        if typing.get_origin(hint) is Annotated:
-            base, ros = typing.get_args(hint)
-            out.append(_Field(f.name, ros, base, stamp=ros == "std_msgs/Header"))
-        elif isinstance(hint, type) and issubclass(hint, Message):
-            out.append(_Field(f.name, hint.__name__, hint.from_object, nested=hint))
-        elif hint in _PLAIN_TYPES:
-            out.append(_Field(f.name, _PLAIN_TYPES[hint], hint))
-        else:  # a subclass's own field (ControllerOutput.shift_event, ...): no message type
-            out.append(_Field(f.name, "", lambda v: v))
-    _PLANS[cls] = plan = tuple(out)
-    return plan
+_SPECS: dict[type, _Spec] = {}
+M = TypeVar("M", bound="Message")
+
+
+def _spec(cls: type) -> _Spec:
+    spec = _SPECS.get(cls)
+    if spec is None:
+        spec = _SPECS[cls] = _Spec(cls)
+    return spec
+
+
+def _build(cls: type[M], values: dict[str, Any]) -> M:
+    """An instance with ``values`` (every field, in order, of the field types) without the
+    generated ``__init__`` (a frozen one sets each field through ``object.__setattr__``,
+    several times slower: this runs per message in the nodes)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
 
 
 class Message:
@@ -89,35 +123,31 @@ class Message:
     @classmethod
     def field_names(cls, *, stamp: bool = True) -> tuple[str, ...]:
         """The top-level field names, in message order (``stamp_ns`` left out on request)."""
-        return tuple(f.name for f in _plan(cls) if stamp or not f.stamp)
+        return tuple(f.name for f in _spec(cls).fields if stamp or not f.stamp)
 
     @classmethod
     def keys(cls, prefix: str = "", *, stamp: bool = True) -> list[str]:
         """The keys of ``as_dict(prefix, stamp=stamp)``."""
-        out: list[str] = []
-        for f in _plan(cls):
-            if f.nested is not None:
-                out += f.nested.keys(f"{prefix}{f.name}_", stamp=stamp)
-            elif stamp or not f.stamp:
-                out.append(prefix + f.name)
-        return out
+        spec = _spec(cls)
+        return [prefix + k for k in spec.flat_keys if stamp or k != spec.stamp]
 
     def as_dict(
         self, prefix: str = "", *, stamp: bool = True, nested: bool = False
     ) -> dict[str, Any]:
         """The fields as a flat dict (nested messages as ``<field>_<name>`` keys), or with
         ``nested`` the nested messages as dicts; keys prefixed with ``prefix``."""
-        out: dict[str, Any] = {}
+        spec = _spec(type(self))
         values = self.__dict__
-        for f in _plan(type(self)):
-            v = values[f.name]
-            if f.nested is not None:
-                if nested:
-                    out[prefix + f.name] = v.as_dict(stamp=stamp, nested=True)
-                else:
-                    out.update(v.as_dict(f"{prefix}{f.name}_", stamp=stamp))
-            elif stamp or not f.stamp:
-                out[prefix + f.name] = v
+        skip = None if stamp else spec.stamp
+        out: dict[str, Any] = {}
+        for name, sub in spec.items:
+            if sub is None:
+                if name != skip:
+                    out[prefix + name] = values[name]
+            elif nested:
+                out[prefix + name] = values[name].as_dict(stamp=stamp, nested=True)
+            else:
+                out.update(values[name].as_dict(f"{prefix}{name}_", stamp=stamp))
         return out
 
     @classmethod
@@ -125,43 +155,48 @@ class Message:
         """From ``as_dict``'s flat or nested form (values converted to the field types; a
         missing field keeps its default). Without ``prefix`` a key that is no field is a
         ValueError naming it."""
-        kwargs: dict[str, Any] = {}
-        plan = _plan(cls)
-        for f in plan:
-            key = prefix + f.name
-            if f.nested is not None:
-                sub = d.get(key)
-                if isinstance(sub, Mapping):
-                    kwargs[f.name] = f.nested.from_dict(sub)
-                else:
-                    kwargs[f.name] = f.nested.from_dict(d, key + "_")
-            elif key in d:
-                kwargs[f.name] = f.convert(d[key])
+        spec = _spec(cls)
         if not prefix:
-            known = set(cls.keys()) | {f.name for f in plan}
-            unknown = [k for k in d if k not in known]
+            unknown = [k for k in d if k not in spec.known]
             if unknown:
                 raise ValueError(f"{cls.__name__}: no such field(s): {', '.join(unknown)}")
-        return cls(**kwargs)
+        values = dict(spec.defaults)
+        for name, convert in spec.convert.items():
+            key = prefix + name
+            if key in d:
+                values[name] = convert(d[key])
+        for name, sub in spec.nested:
+            key = prefix + name
+            part = d.get(key)
+            if isinstance(part, Mapping):
+                values[name] = sub.from_dict(part)
+            else:
+                values[name] = sub.from_dict(d, key + "_")
+        return _build(cls, values)
 
     @classmethod
     def from_object(cls, obj: Any) -> Self:
         """From any object with the message's attributes (a ROS message of this type: rclpy,
-        rosbags, mcap), ``header.stamp`` as ``stamp_ns``."""
-        kwargs: dict[str, Any] = {}
-        for f in _plan(cls):
-            if f.stamp:
-                st = obj.header.stamp
-                kwargs[f.name] = stamp_to_ns(st.sec, st.nanosec)
-            else:
-                kwargs[f.name] = f.convert(getattr(obj, f.name))
-        return cls(**kwargs)
+        rosbags, mcap; the values as it holds them: a ROS message holds the field types),
+        ``header.stamp`` as ``stamp_ns``."""
+        spec = _spec(cls)
+        values: dict[str, Any] = {}
+        if spec.stamp is not None:
+            st = obj.header.stamp
+            values[spec.stamp] = stamp_to_ns(st.sec, st.nanosec)
+        if spec.get_plain is not None:
+            values.update(zip(spec.plain, spec.get_plain(obj), strict=True))
+        else:
+            values.update((name, getattr(obj, name)) for name in spec.plain)
+        for name, sub in spec.nested:
+            values[name] = sub.from_object(values[name])
+        return _build(cls, values)
 
     @classmethod
     def ros_fields(cls) -> dict[str, str]:
         """``{field: type}`` as the ``.msg`` file has them (``header: std_msgs/Header``)."""
-        base = message_class(cls)
-        return {("header" if f.stamp else f.name): f.ros_type for f in _plan(base)}
+        fields = _spec(message_class(cls)).fields
+        return {("header" if f.stamp else f.name): f.ros_type for f in fields}
 
     @classmethod
     def ros_type(cls) -> str:

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import typing
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -135,18 +136,15 @@ def test_from_dict_converts_types_and_refuses_unknown_keys() -> None:
 
 
 def test_from_object_reads_attributes_and_the_header_stamp() -> None:
-    class Stamp:
-        sec, nanosec = 3, 250_000_000
-
-    class Header:
-        stamp = Stamp()
-
-    class Msg:
-        header = Header()
-        slope, surface, rolling_resistance = -0.1, "asphalt_dry", -1.0
-        loading_force, payload_mass = 500.0, 0.0
-
-    env = WorkEnvironment.from_object(Msg())
+    msg = SimpleNamespace(
+        header=SimpleNamespace(stamp=SimpleNamespace(sec=3, nanosec=250_000_000)),
+        slope=-0.1,
+        surface="asphalt_dry",
+        rolling_resistance=-1.0,
+        loading_force=500.0,
+        payload_mass=0.0,
+    )
+    env = WorkEnvironment.from_object(msg)
     assert env.stamp_ns == 3_250_000_000
     assert (env.slope, env.surface, env.rolling_resistance, env.loading_force) == (
         -0.1,

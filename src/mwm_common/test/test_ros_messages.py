@@ -28,7 +28,8 @@ def _fake_ros_class(fields: dict[str, str]) -> type:
         "get_fields_and_field_types": classmethod(introspect),
         "header": _Header(),
     }
-    ns.update({name: 0.5 for name in fields if name != "header"})
+    value = {"double": 0.5, "boolean": True, "uint8": 1, "int8": -1}
+    ns.update({name: value.get(t) for name, t in fields.items() if name != "header"})
     return type("OperatorInput", (), ns)
 
 
@@ -49,7 +50,7 @@ ROSIDL = {
 def test_matching_introspection_converts() -> None:
     op = from_msg(_fake_ros_class(ROSIDL)(), OperatorInput)
     assert op.stamp_ns == 1_000_000_005 and op.accelerator_pedal == 0.5
-    assert op.direction == 0 and type(op.direction) is int  # 0.5 -> int, as the field type
+    assert (op.drive_mode, op.direction, op.gear_up) == (1, -1, True)
 
 
 @pytest.mark.parametrize(
