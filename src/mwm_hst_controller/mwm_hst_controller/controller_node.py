@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -52,7 +53,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data
 
 from mwm_common.counters import SequenceGaps
+from mwm_common.messages import MachineState as MachineStateData
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_messages import from_msg, to_msg
 from mwm_hst_controller.control import (
     ControllerOutput,
     HstController,
@@ -77,30 +80,13 @@ NODE_NAME = "controller_node"
 
 
 def operator_from_msg(msg: OperatorInput) -> OperatorCommand:
-    """OperatorInput -> OperatorCommand (no validation)."""
-    return OperatorCommand(
-        drive_mode=int(msg.drive_mode),
-        work_mode=bool(msg.work_mode),
-        direction=int(msg.direction),
-        accelerator_pedal=float(msg.accelerator_pedal),
-        joystick=float(msg.joystick),
-        brake_pedal=float(msg.brake_pedal),
-        gear_up=bool(msg.gear_up),
-        gear_down=bool(msg.gear_down),
-        diff_lock=bool(msg.diff_lock),
-    )
+    """OperatorInput -> OperatorCommand (the message dataclass; no validation)."""
+    return from_msg(msg, OperatorCommand)
 
 
 def feedback_from_msg(msg: MachineState) -> PlantFeedback:
     """MachineState -> PlantFeedback."""
-    return PlantFeedback(
-        engine_speed=float(msg.engine_speed),
-        velocity=float(msg.velocity),
-        gear=int(msg.gear),
-        engine_stalled=bool(msg.engine_stalled),
-        pump_ratio=float(msg.pump_displacement_ratio),
-        motor_ratio=float(msg.motor_displacement_ratio),
-    )
+    return PlantFeedback.from_state(from_msg(msg, MachineStateData))
 
 
 def _stamp_ns(msg: Any) -> int:
@@ -436,17 +422,7 @@ class ControllerNode(Node):
 
     @staticmethod
     def _command_msg(out: ControllerOutput) -> ActuatorCommand:
-        msg = ActuatorCommand()
-        msg.pump_current_a = out.pump_current_a
-        msg.pump_current_b = out.pump_current_b
-        msg.motor_current = out.motor_current
-        msg.engine_speed_request = out.engine_speed_request
-        msg.gear_request = int(out.gear_request)
-        msg.brake_torque_front = out.brake_torque_front
-        msg.brake_torque_rear = out.brake_torque_rear
-        msg.diff_lock = bool(out.diff_lock)
-        msg.park_brake_release = bool(out.park_brake_release)
-        return msg
+        return to_msg(out)
 
     # -- status and diagnostics ----------------------------------------------------------------
 
@@ -454,23 +430,14 @@ class ControllerNode(Node):
         out = self._out
         s = out.status
         stamp = self.get_clock().now().to_msg()
-        msg = ControllerStatus()
+        msg = to_msg(
+            replace(
+                s,
+                plant_state_stale=bool(self._stale),
+                rejected_inputs=int(self.controller.rejected_inputs),
+            )
+        )
         msg.header.stamp = stamp
-        msg.drive_mode = int(s.drive_mode)
-        msg.direction = int(s.direction)
-        msg.engine_speed_demand = float(s.engine_speed_demand)
-        msg.pump_displacement_demand = float(s.pump_displacement_demand)
-        msg.motor_displacement_demand = float(s.motor_displacement_demand)
-        msg.gear_demand = int(s.gear_demand)
-        msg.hst_brake_fraction = float(s.hst_brake_fraction)
-        msg.pwm_frequency_pump = float(s.pwm_frequency_pump)
-        msg.pwm_frequency_motor = float(s.pwm_frequency_motor)
-        msg.duty_pump_a = float(s.duty_pump_a)
-        msg.duty_pump_b = float(s.duty_pump_b)
-        msg.duty_motor = float(s.duty_motor)
-        msg.supply_limited = bool(s.supply_limited)
-        msg.plant_state_stale = bool(self._stale)
-        msg.rejected_inputs = int(self.controller.rejected_inputs)
         self._pub_status.publish(msg)
 
         diag = DiagnosticStatus()

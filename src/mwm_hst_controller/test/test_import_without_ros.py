@@ -7,11 +7,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mwm_common
 import mwm_hst_controller
 
 
 def test_control_imports_without_rclpy() -> None:
     pkg_root = Path(mwm_hst_controller.__file__).resolve().parents[1]
+    common_root = Path(mwm_common.__file__).resolve().parents[1]  # plain-Python shared core
     code = (
         "import sys\n"
         "import mwm_hst_controller.control as c\n"
@@ -22,7 +24,7 @@ def test_control_imports_without_rclpy() -> None:
         "print('OK')\n"
     )
     env = dict(os.environ)
-    env["PYTHONPATH"] = str(pkg_root)
+    env["PYTHONPATH"] = os.pathsep.join([str(pkg_root), str(common_root)])
     r = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
     )

@@ -41,9 +41,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from mwm_common.messages import OperatorInput, WorkEnvironment
+
 from .scenario import OperatorSettings, Scenario, Segment
 
-DRIVE_MODE_CODES = {"normal": 0, "optimal": 1}
+DRIVE_MODE_CODES = {
+    "normal": OperatorInput.DRIVE_MODE_NORMAL,
+    "optimal": OperatorInput.DRIVE_MODE_OPTIMAL,
+}
 STANDSTILL_HOLD_S = 0.3  # standing this long counts as stopped
 SHIFT_RETRY_S = 2.0  # a refused shift is requested again after this
 
@@ -69,36 +74,12 @@ class OperatorView:
         )
 
 
-@dataclass(frozen=True)
-class OperatorInputData:
-    """The fields of mwm_interfaces/OperatorInput (without the header)."""
+OperatorInputData = OperatorInput
+"""The cab inputs: ``mwm_interfaces/OperatorInput`` (the message dataclass)."""
 
-    drive_mode: int = 0
-    work_mode: bool = False
-    direction: int = 0
-    accelerator_pedal: float = 0.0
-    joystick: float = 0.0
-    brake_pedal: float = 0.0
-    gear_up: bool = False
-    gear_down: bool = False
-    diff_lock: bool = False
-
-    def as_dict(self) -> dict[str, Any]:
-        return dict(vars(self))  # flat fields: faster than dataclasses.asdict
-
-
-@dataclass(frozen=True)
-class EnvironmentData:
-    """The fields of mwm_interfaces/WorkEnvironment (``Plant.set_environment`` keywords)."""
-
-    slope: float = 0.0  # [rad]
-    surface: str = "field_path_dry"
-    rolling_resistance: float = -1.0
-    loading_force: float = 0.0  # [N]
-    payload_mass: float = 0.0  # [kg]
-
-    def as_dict(self) -> dict[str, Any]:
-        return dict(vars(self))  # flat fields: faster than dataclasses.asdict
+EnvironmentData = WorkEnvironment
+"""The work environment: ``mwm_interfaces/WorkEnvironment`` (``Plant.set_environment``
+keywords: ``as_dict(stamp=False)``)."""
 
 
 @dataclass(frozen=True)

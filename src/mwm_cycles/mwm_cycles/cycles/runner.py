@@ -31,7 +31,6 @@ import yaml
 from mwm_hst_controller.control import (
     ControllerParams,
     HstController,
-    OperatorCommand,
     PlantFeedback,
     validate_operator,
 )
@@ -233,10 +232,10 @@ class Recorder:
 
     def add(self, st: Mapping[str, Any], step: Any, out: Any) -> None:
         energy = st["energy"]
-        op = vars(step.op)
-        env = vars(step.env)
+        op = step.op.as_dict(stamp=False)
+        env = step.env.as_dict(stamp=False)
         cmd = out.command_kwargs() if out is not None else {}
-        status = vars(out.status) if out is not None else {}
+        status = out.status.as_dict(stamp=False) if out is not None else {}
         if not self.rows:
             self.keys = (
                 ["t"]
@@ -304,10 +303,9 @@ def run_scenario(
             if record:
                 rec.add(st, step, out)
             break
-        plant.set_environment(**step.env.as_dict())
-        op = OperatorCommand(**step.op.as_dict())
-        validate_operator(op)
-        out = controller.update(t, op, PlantFeedback.from_state(st))
+        plant.set_environment(**step.env.as_dict(stamp=False))
+        validate_operator(step.op)
+        out = controller.update(t, step.op, PlantFeedback.from_state(st))
         plant.set_command(**out.command_kwargs())
         if record:
             rec.add(st, step, out)

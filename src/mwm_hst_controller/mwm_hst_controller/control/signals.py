@@ -1,4 +1,10 @@
-"""Plain data types at the controller's boundary (mirror the mwm_interfaces messages)."""
+"""Plain data types at the controller's boundary.
+
+The operator command and the controller status are the message dataclasses of
+``mwm_common.messages`` themselves (OperatorInput, ControllerStatus); the output is an
+``ActuatorCommand`` with the status and some internals; the feedback is the part of a
+MachineState the control law uses.
+"""
 
 from __future__ import annotations
 
@@ -6,26 +12,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-DRIVE_MODE_NORMAL = 0
-DRIVE_MODE_OPTIMAL = 1
-DIRECTION_REVERSE = -1
-DIRECTION_NEUTRAL = 0
-DIRECTION_FORWARD = 1
+from mwm_common.messages import ActuatorCommand, ControllerStatus, MachineState, OperatorInput
 
+DRIVE_MODE_NORMAL = OperatorInput.DRIVE_MODE_NORMAL
+DRIVE_MODE_OPTIMAL = OperatorInput.DRIVE_MODE_OPTIMAL
+DIRECTION_REVERSE = OperatorInput.DIRECTION_REVERSE
+DIRECTION_NEUTRAL = OperatorInput.DIRECTION_NEUTRAL
+DIRECTION_FORWARD = OperatorInput.DIRECTION_FORWARD
 
-@dataclass(frozen=True)
-class OperatorCommand:
-    """Mirror of ``mwm_interfaces/OperatorInput`` (ratios in [1])."""
+OperatorCommand = OperatorInput
+"""The operator's command: ``mwm_interfaces/OperatorInput`` (ratios in [1]; validated by
+``validate_operator``; its ``stamp_ns`` is not used by the control law)."""
 
-    drive_mode: int = DRIVE_MODE_NORMAL  # 0 normal, 1 optimal
-    work_mode: bool = False  # blocks the automatic gear shift in optimal mode
-    direction: int = DIRECTION_NEUTRAL  # -1 reverse, 0 neutral, 1 forward
-    accelerator_pedal: float = 0.0  # [1] 0..1
-    joystick: float = 0.0  # [1] -1..1
-    brake_pedal: float = 0.0  # [1] 0..1
-    gear_up: bool = False  # rising edge counts
-    gear_down: bool = False  # rising edge counts
-    diff_lock: bool = False
+ControllerStatusData = ControllerStatus
+"""``mwm_interfaces/ControllerStatus`` (its ``stamp_ns`` is set by the node)."""
 
 
 @dataclass(frozen=True)
@@ -40,8 +40,11 @@ class PlantFeedback:
     motor_ratio: float | None = None  # [1] measured motor displacement ratio, optional
 
     @classmethod
-    def from_state(cls, st: Mapping[str, Any]) -> PlantFeedback:
-        """From a MachineState-like dict (field names of the message)."""
+    def from_state(cls, st: Mapping[str, Any] | MachineState) -> PlantFeedback:
+        """From a MachineState (the message dataclass) or a dict with its field names
+        (``Plant.state()``)."""
+        if isinstance(st, MachineState):
+            st = st.__dict__
         return cls(
             engine_speed=float(st["engine_speed"]),
             velocity=float(st["velocity"]),
@@ -57,42 +60,13 @@ def _opt_float(v: Any) -> float | None:
 
 
 @dataclass(frozen=True)
-class ControllerStatusData:
-    """Mirror of ``mwm_interfaces/ControllerStatus`` (without the header)."""
+class ControllerOutput(ActuatorCommand):
+    """One controller step: the ``ActuatorCommand`` (``stamp_ns`` unused: the node stamps it)
+    plus the status and some internals. ``park_brake_release`` True: hydraulic release
+    pressure on the spring-applied park brake (normal control); False (the default, the safe
+    value): the park brake applies (every safe state)."""
 
-    drive_mode: int = DRIVE_MODE_NORMAL
-    direction: int = DIRECTION_NEUTRAL
-    engine_speed_demand: float = 0.0  # [rad/s]
-    pump_displacement_demand: float = 0.0  # [1] -1..1
-    motor_displacement_demand: float = 1.0  # [1]
-    gear_demand: int = 1
-    hst_brake_fraction: float = 0.0  # [1]
-    pwm_frequency_pump: float = 100.0  # [Hz]
-    pwm_frequency_motor: float = 100.0  # [Hz]
-    duty_pump_a: float = 0.0
-    duty_pump_b: float = 0.0
-    duty_motor: float = 0.0
-    supply_limited: bool = False
-    plant_state_stale: bool = False
-    rejected_inputs: int = 0
-
-
-@dataclass(frozen=True)
-class ControllerOutput:
-    """One controller step: the ``ActuatorCommand`` fields plus the status and some internals."""
-
-    pump_current_a: float  # [A]
-    pump_current_b: float  # [A]
-    motor_current: float  # [A]
-    engine_speed_request: float  # [rad/s]
-    gear_request: int  # 1 / 2; 0 = keep
-    brake_torque_front: float  # [N m]
-    brake_torque_rear: float  # [N m]
-    diff_lock: bool
-    # True: hydraulic release pressure on the spring-applied park brake (normal control);
-    # False: the park brake applies (every safe state). Default False: the safe value.
-    park_brake_release: bool = False
-    status: ControllerStatusData = field(default_factory=ControllerStatusData)
+    status: ControllerStatus = field(default_factory=ControllerStatus)
     # internals (not in the messages; reported in diagnostics)
     direction_change_pending: bool = False
     hold_brake_active: bool = False
@@ -100,15 +74,9 @@ class ControllerOutput:
     shift_event: str = ""
 
     def command_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of ``Plant.set_command`` / fields of ``ActuatorCommand``."""
-        return {
-            "pump_current_a": self.pump_current_a,
-            "pump_current_b": self.pump_current_b,
-            "motor_current": self.motor_current,
-            "engine_speed_request": self.engine_speed_request,
-            "gear_request": self.gear_request,
-            "brake_torque_front": self.brake_torque_front,
-            "brake_torque_rear": self.brake_torque_rear,
-            "diff_lock": self.diff_lock,
-            "park_brake_release": self.park_brake_release,
-        }
+        """Keyword arguments of ``Plant.set_command``: the ``ActuatorCommand`` fields."""
+        values = self.__dict__
+        return {name: values[name] for name in _COMMAND_FIELDS}
+
+
+_COMMAND_FIELDS = ActuatorCommand.field_names(stamp=False)
