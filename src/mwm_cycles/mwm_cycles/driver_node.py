@@ -62,13 +62,9 @@ from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError, check_number
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_cycles.cycles.metrics import summarize
-from mwm_cycles.cycles.operator import (
-    DriverStep,
-    EnvironmentData,
-    OperatorInputData,
-    ScenarioDriver,
-)
+from mwm_cycles.cycles.operator import DriverStep, ScenarioDriver
 from mwm_cycles.cycles.runner import Recorder, stamp_seconds
 from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
 from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
@@ -93,45 +89,9 @@ PARAMS: dict[str, tuple[Any, str, tuple[float, float] | None]] = {
 }
 
 
-def msg_to_dict(msg: Any) -> dict[str, Any]:
-    """A ROS message as a dict of its fields (nested messages as dicts, header dropped)."""
-    out: dict[str, Any] = {}
-    for name in msg.get_fields_and_field_types():
-        if name == "header":
-            continue
-        v = getattr(msg, name)
-        out[name] = msg_to_dict(v) if hasattr(v, "get_fields_and_field_types") else v
-    return out
-
-
 def state_from_msg(msg: MachineState) -> dict[str, Any]:
     """MachineState -> the dict ``Plant.state()`` gives (same names, Python types)."""
-    st = msg_to_dict(msg)
-    for k in ("gear", "gear_target"):
-        st[k] = int(st[k])
-    return st
-
-
-def fill_operator(msg: OperatorInput, op: OperatorInputData) -> OperatorInput:
-    msg.drive_mode = int(op.drive_mode)
-    msg.work_mode = bool(op.work_mode)
-    msg.direction = int(op.direction)
-    msg.accelerator_pedal = float(op.accelerator_pedal)
-    msg.joystick = float(op.joystick)
-    msg.brake_pedal = float(op.brake_pedal)
-    msg.gear_up = bool(op.gear_up)
-    msg.gear_down = bool(op.gear_down)
-    msg.diff_lock = bool(op.diff_lock)
-    return msg
-
-
-def fill_environment(msg: WorkEnvironment, env: EnvironmentData) -> WorkEnvironment:
-    msg.slope = float(env.slope)
-    msg.surface = str(env.surface)
-    msg.rolling_resistance = float(env.rolling_resistance)
-    msg.loading_force = float(env.loading_force)
-    msg.payload_mass = float(env.payload_mass)
-    return msg
+    return msg_to_dict(msg, stamp=False, nested=True)
 
 
 def load_driver_scenario(name: str, drive_mode: str, scenario_set: str) -> Scenario:
@@ -275,10 +235,10 @@ class DriverNode(Node):
     def _publish(self, stamp: Any) -> None:
         if self.step is None:
             return
-        env = fill_environment(self.msg_env, self.step.env)
+        env = to_msg(self.step.env, self.msg_env)
         env.header.stamp = stamp
         self.pub_env.publish(env)
-        op = fill_operator(self.msg_op, self.step.op)
+        op = to_msg(self.step.op, self.msg_op)
         op.header.stamp = stamp
         self.pub_op.publish(op)
 
