@@ -32,6 +32,7 @@ from mwm_can_bridge.params import declarations, settings_from
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, one_line, run_node
+from mwm_common.ros_messages import from_msg, to_msg
 from mwm_interfaces.msg import ActuatorCommand, MachineState, OperatorInput
 
 
@@ -122,13 +123,13 @@ class CanBridgeNode(Node):
 
     # -- ROS -> bridge ---------------------------------------------------------------------
     def _on_state(self, msg: MachineState) -> None:
-        self.bridge.update_plant(PlantState.from_msg(msg), time.monotonic())
+        self.bridge.update_plant(from_msg(msg, PlantState), time.monotonic())
 
     def _on_operator(self, msg: OperatorInput) -> None:
-        self.bridge.update_operator(OperatorState.from_msg(msg), time.monotonic())
+        self.bridge.update_operator(from_msg(msg, OperatorState), time.monotonic())
 
     def _on_actuator_command(self, msg: ActuatorCommand) -> None:
-        self.bridge.update_command(Command.from_msg(msg), time.monotonic())
+        self.bridge.update_command(from_msg(msg, Command), time.monotonic())
 
     # -- bridge -> ROS (called from the bridge's threads) ------------------------------------
     def _on_command(self, cmd: Command) -> None:
@@ -136,9 +137,8 @@ class CanBridgeNode(Node):
             return
         if not self.context.ok():
             return  # shutting down: the runner is stopped next
-        msg = ActuatorCommand()
+        msg = to_msg(cmd)
         msg.header.stamp = self.get_clock().now().to_msg()
-        cmd.apply_to(msg)
         try:
             self._pub_cmd.publish(msg)
         except Exception:  # the context went down between the check and the publish

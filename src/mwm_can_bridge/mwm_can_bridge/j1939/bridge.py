@@ -404,24 +404,27 @@ class J1939Bridge:
         return self.cfg.idle_speed + pedal * (self.cfg.max_speed - self.cfg.idle_speed)
 
     def _command(self, now: float) -> Command:
-        cmd = Command()
-        if self._fresh("HCMD1", now):
-            cmd.pump_current_a, cmd.pump_current_b, cmd.motor_current = self.currents
+        currents = self.currents if self._fresh("HCMD1", now) else (0.0, 0.0, 0.0)
         if self._fresh("TSC1", now) and self.tsc1_speed is not None:
-            cmd.engine_speed_request = self.tsc1_speed
+            speed = self.tsc1_speed
         else:
-            cmd.engine_speed_request = self.operator_speed_demand(now)
-        if self._fresh("TC1", now):
-            cmd.gear_request = self.gear_request
-        # service brakes: the last accepted request, also after the HCMD2 timeout (never
-        # dropped to 0 N m while the park brake is still engaging; the plant's watchdog keeps
-        # them the same way); 0 N m before the first HCMD2
-        cmd.brake_torque_front, cmd.brake_torque_rear = self.brakes
-        if self._fresh("HCMD2", now):
-            cmd.diff_lock = self.diff_lock
+            speed = self.operator_speed_demand(now)
+        hcmd2 = self._fresh("HCMD2", now)
+        return Command(
+            pump_current_a=currents[0],
+            pump_current_b=currents[1],
+            motor_current=currents[2],
+            engine_speed_request=speed,
+            gear_request=self.gear_request if self._fresh("TC1", now) else 0,
+            # service brakes: the last accepted request, also after the HCMD2 timeout (never
+            # dropped to 0 N m while the park brake is still engaging; the plant's watchdog
+            # keeps them the same way); 0 N m before the first HCMD2
+            brake_torque_front=self.brakes[0],
+            brake_torque_rear=self.brakes[1],
+            diff_lock=self.diff_lock if hcmd2 else False,
             # spring-applied park brake: released only while HCMD1 and HCMD2 are current
-            cmd.park_brake_release = self.park_brake_release and self._fresh("HCMD1", now)
-        return cmd
+            park_brake_release=hcmd2 and self.park_brake_release and self._fresh("HCMD1", now),
+        )
 
     def _publish(self, cmd: Command) -> None:
         self.commands_published += 1

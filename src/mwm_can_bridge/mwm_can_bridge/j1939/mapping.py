@@ -37,8 +37,9 @@ ParkBrakeReleaseRq (HCMD2)  park_brake_release                     00 apply, 01 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Any, TypeVar
+from dataclasses import dataclass
+
+from mwm_common.messages import ActuatorCommand, MachineState, OperatorInput
 
 from .codec import NA, DecodedMessage, Status, Value
 
@@ -58,92 +59,11 @@ MIN_FUEL_RATE_FOR_ECONOMY_L_H = 0.05
 MIN_OUTPUT_SPEED_FOR_RATIO = 1.0  # rad/s
 
 
-T = TypeVar("T")
-
-
-def _from_object(cls: type[T], obj: Any) -> T:
-    """Build dataclass ``cls`` from any object with attributes of the same names."""
-    kwargs = {
-        f.name: getattr(obj, f.name, f.default)
-        for f in fields(cls)  # type: ignore[arg-type]
-    }
-    return cls(**kwargs)
-
-
-@dataclass
-class PlantState:
-    """The MachineState fields the bridge transmits (SI units)."""
-
-    engine_speed: float = 0.0
-    engine_torque: float = 0.0
-    fuel_rack: float = 0.0
-    fuel_rate: float = 0.0
-    engine_stalled: bool = False
-    pump_displacement_ratio: float = 0.0
-    motor_displacement_ratio: float = 0.0
-    pressure_a: float = 0.0
-    pressure_b: float = 0.0
-    pump_flow: float = 0.0
-    motor_speed: float = 0.0
-    relief_valve_open: bool = False
-    pressure_override_active: bool = False
-    gear: int = 0
-    gear_target: int = 0
-    diff_locked: bool = False
-    gearbox_output_speed: float = 0.0
-    front_brake_torque: float = 0.0
-    rear_brake_torque: float = 0.0
-    park_brake_applied: bool = False
-    velocity: float = 0.0
-
-    @classmethod
-    def from_msg(cls, msg: Any) -> PlantState:
-        """From a mwm_interfaces/MachineState (or anything with the same attributes)."""
-        return _from_object(cls, msg)
-
-
-@dataclass
-class OperatorState:
-    """The OperatorInput fields the bridge forwards."""
-
-    drive_mode: int = 0
-    work_mode: bool = False
-    direction: int = 0
-    accelerator_pedal: float = 0.0
-    joystick: float = 0.0
-    brake_pedal: float = 0.0
-    gear_up: bool = False
-    gear_down: bool = False
-    diff_lock: bool = False
-
-    @classmethod
-    def from_msg(cls, msg: Any) -> OperatorState:
-        return _from_object(cls, msg)
-
-
-@dataclass
-class Command:
-    """ActuatorCommand fields (SI units)."""
-
-    pump_current_a: float = 0.0
-    pump_current_b: float = 0.0
-    motor_current: float = 0.0
-    engine_speed_request: float = 0.0
-    gear_request: int = 0
-    brake_torque_front: float = 0.0
-    brake_torque_rear: float = 0.0
-    diff_lock: bool = False
-    park_brake_release: bool = False  # False = spring-applied park brake engaged (safe)
-
-    @classmethod
-    def from_msg(cls, msg: Any) -> Command:
-        return _from_object(cls, msg)
-
-    def apply_to(self, msg: Any) -> Any:
-        """Copy the fields onto a mwm_interfaces/ActuatorCommand (returns it)."""
-        for f in fields(self):
-            setattr(msg, f.name, getattr(self, f.name))
-        return msg
+# The bridge's view of the ROS side is the messages themselves (the dataclasses of
+# mwm_common.messages; the node converts with mwm_common.ros_messages).
+PlantState = MachineState
+OperatorState = OperatorInput
+Command = ActuatorCommand
 
 
 def state2(flag: bool | None) -> Value:
