@@ -52,8 +52,10 @@ from std_srvs.srv import Trigger
 
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError, check_number
+from mwm_common.messages import MachineState as MachineStateData
 from mwm_common.node_main import counting, run_node
-from mwm_interfaces.msg import ActuatorCommand, EnergyBalance, MachineState, WorkEnvironment
+from mwm_common.ros_messages import msg_to_dict, to_msg
+from mwm_interfaces.msg import ActuatorCommand, MachineState, WorkEnvironment
 from mwm_plant.physics import ParameterError, Plant, load_params, pack
 from mwm_plant.physics.limits import RANGED_FIELDS, clamp_command, overspeed
 from mwm_plant.physics.params import SCHEMA, SPECS, validate
@@ -102,19 +104,8 @@ ENV_PARAMS: dict[str, tuple[Any, str]] = {
 
 
 def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
-    for k, v in st.items():
-        if k == "energy":
-            e = EnergyBalance()
-            for ek, ev in v.items():
-                setattr(e, ek, float(ev))
-            msg.energy = e
-        elif isinstance(v, bool):
-            setattr(msg, k, v)
-        elif isinstance(v, int):
-            setattr(msg, k, int(v))
-        else:
-            setattr(msg, k, float(v))
-    return msg
+    """``Plant.state()`` into a MachineState message (``msg`` is filled and returned)."""
+    return to_msg(MachineStateData.from_dict(st), msg)
 
 
 def _stamp_ns(stamp: Any) -> int:
@@ -278,20 +269,7 @@ class PlantNode(Node):
         """Apply a command, each field saturated to its physical range (counted per field);
         a NaN / infinite field rejects it (counted) and the last command stays in force."""
         try:
-            cmd, clamped = clamp_command(
-                dict(
-                    pump_current_a=msg.pump_current_a,
-                    pump_current_b=msg.pump_current_b,
-                    motor_current=msg.motor_current,
-                    engine_speed_request=msg.engine_speed_request,
-                    gear_request=int(msg.gear_request),
-                    brake_torque_front=msg.brake_torque_front,
-                    brake_torque_rear=msg.brake_torque_rear,
-                    diff_lock=bool(msg.diff_lock),
-                    park_brake_release=bool(msg.park_brake_release),
-                ),
-                self.plant.p,
-            )
+            cmd, clamped = clamp_command(msg_to_dict(msg, stamp=False), self.plant.p)
             self.plant.set_command(**cmd)
         except ValueError as exc:
             self.rejected_commands += 1
@@ -327,13 +305,9 @@ class PlantNode(Node):
 
     def _apply_environment(self, msg: WorkEnvironment) -> bool:
         try:
-            self.plant.set_environment(
-                slope=msg.slope,
-                surface=msg.surface or self.plant.surface,
-                rolling_resistance=msg.rolling_resistance,
-                loading_force=msg.loading_force,
-                payload_mass=msg.payload_mass,
-            )
+            env = msg_to_dict(msg, stamp=False)
+            env["surface"] = env["surface"] or self.plant.surface  # "" = keep the surface
+            self.plant.set_environment(**env)
         except ValueError as exc:
             self.rejected_environment += 1
             self.get_logger().warning(
