@@ -19,7 +19,6 @@ mcap library and ``ros2 bag`` read it again, keeping the original as ``<file>.or
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -27,27 +26,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from mwm_common.ros_messages import msg_to_dict
+
 from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
 from .bagio import typestore
 
 BAR = 1e5
-
-
-def _flat(msg: Any, prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for f in dataclasses.fields(msg):
-        if f.name in ("header", "__msgtype__"):
-            continue
-        v = getattr(msg, f.name)
-        if dataclasses.is_dataclass(v):
-            out.update(_flat(v, f"{prefix}{f.name}_"))
-        elif isinstance(v, (bool, int, float, str)):
-            out[f"{prefix}{f.name}"] = v
-    return out
-
-
-def _stamp(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 class DamagedRecording(RecordingError):
@@ -120,18 +104,18 @@ def load_columns(
             continue
         counts[base] = counts.get(base, 0) + 1
         if base == "machine_state":
-            stamp = _stamp(msg)
+            state = msg_to_dict(msg)
+            stamp = state["stamp_ns"]
             if stamp in seen:  # a lockstep retry repeats a state: keep the first
                 counts["machine_state_repeats"] = counts.get("machine_state_repeats", 0) + 1
                 continue
             seen.add(stamp)
-            row = {"t": float(msg.sim_time), "stamp_ns": stamp}
-            row.update(_flat(msg))
+            row = {"t": state["sim_time"], **state}
             for d in latest.values():
                 row.update(d)
             rows.append(row)
         else:
-            latest[prefix[base]] = _flat(msg, prefix[base])
+            latest[prefix[base]] = msg_to_dict(msg, prefix[base], stamp=False)
     if counts.get("undecodable") and not partial:
         raise DamagedRecording(
             f"{rec.path} is damaged: {counts['undecodable']} messages do not decode"

@@ -14,15 +14,9 @@ from typing import Any
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-INTERFACES = "mwm_interfaces"
-MSG_NAMES = (
-    "EnergyBalance",
-    "MachineState",
-    "ActuatorCommand",
-    "OperatorInput",
-    "WorkEnvironment",
-    "ControllerStatus",
-)
+from mwm_common.messages import INTERFACES, MESSAGES
+
+MSG_NAMES = tuple(c.__name__ for c in MESSAGES)
 
 
 def _msg_dir() -> Path:

@@ -32,6 +32,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
+from mwm_common import messages
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError, check_number
 from mwm_common.node_main import check_declared, counting, run_node
@@ -41,11 +42,11 @@ from .bagio import typestore
 from .bagwriter import BagWriter
 
 TOPICS: dict[str, str] = {
-    "machine_state": "mwm_interfaces/msg/MachineState",
-    "actuator_command": "mwm_interfaces/msg/ActuatorCommand",
-    "operator_input": "mwm_interfaces/msg/OperatorInput",
-    "work_environment": "mwm_interfaces/msg/WorkEnvironment",
-    "controller_status": "mwm_interfaces/msg/ControllerStatus",
+    "machine_state": messages.MachineState.ros_type(),
+    "actuator_command": messages.ActuatorCommand.ros_type(),
+    "operator_input": messages.OperatorInput.ros_type(),
+    "work_environment": messages.WorkEnvironment.ros_type(),
+    "controller_status": messages.ControllerStatus.ros_type(),
     "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/clock": "rosgraph_msgs/msg/Clock",
 }
