@@ -8,12 +8,15 @@ same machine, to the last bit.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
+from mwm_common.ros_messages import to_msg
 from mwm_hst_controller.control import HstController, OperatorCommand, PlantFeedback
 from mwm_interfaces.msg import OperatorInput
 from mwm_plant.physics import Plant
@@ -62,15 +65,8 @@ def test_plant_and_controller_lockstep_equal_offline(
             for s in probe.states[len(seen) :]:
                 seen.append(s)
                 key = s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
-                if key not in sent:
-                    op = operator(round(key / 1e7))
-                    m = OperatorInput(
-                        direction=op.direction,
-                        accelerator_pedal=op.accelerator_pedal,
-                        brake_pedal=op.brake_pedal,
-                    )
-                    m.header.stamp = s.header.stamp
-                    sent[key] = m
+                if key not in sent:  # the operator input of this tick, stamped with it
+                    sent[key] = to_msg(replace(operator(round(key / 1e7)), stamp_ns=key))
                 probe.pub_op.publish(sent[key])
 
         probe.wait_for(lambda: len(sent) > TICKS, timeout=180, action=drive, every=0.001)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 import signal
+from dataclasses import replace
 from typing import Any
 
 import pytest
@@ -20,6 +21,7 @@ from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
+from mwm_common.ros_messages import to_msg
 from mwm_hst_controller.control import HstController, OperatorCommand, PlantFeedback
 from mwm_interfaces.msg import OperatorInput
 from mwm_plant.physics import Plant
@@ -90,15 +92,8 @@ def test_plant_restart_ends_driver_and_controller_follows(
             for s in new[len(seen) :]:
                 seen.append(s)
                 key = key_of(s)
-                if key not in sent:
-                    op = operator(round(key / 1e7))
-                    m = OperatorInput(
-                        direction=op.direction,
-                        accelerator_pedal=op.accelerator_pedal,
-                        brake_pedal=op.brake_pedal,
-                    )
-                    m.header.stamp = s.header.stamp
-                    sent[key] = m
+                if key not in sent:  # the operator input of this tick, stamped with it
+                    sent[key] = to_msg(replace(operator(round(key / 1e7)), stamp_ns=key))
                 probe.pub_op.publish(sent[key])
 
         probe.wait_for(lambda: len(sent) > TICKS, timeout=120, action=drive, every=0.001)

@@ -72,3 +72,29 @@ def test_machine_state_nests_energy_balance() -> None:
     msg = message_class("mwm_interfaces/MachineState")()
     assert type(msg.energy).__name__ == "EnergyBalance"
     assert msg.get_fields_and_field_types()["header"] == "std_msgs/Header"
+
+
+@pytest.mark.parametrize("type_name", MESSAGE_TYPES)
+def test_to_msg_and_from_msg_are_inverse(type_name: str) -> None:
+    """mwm_common.ros_messages: the dataclass of a message with every field non-default holds
+    the message's values (read here by name), and converts back to the same message."""
+    require_sourced_workspace()
+    from mwm_common.ros_messages import from_msg, to_msg
+
+    msg = sample(message_class(type_name), SEED)
+    plain = to_plain(msg)
+    expected = dict(plain)
+    if "header" in plain:
+        msg.header.frame_id = ""  # the dataclasses carry the stamp only
+        header = expected.pop("header")
+        stamp = header["stamp"]
+        assert stamp["sec"] > 0 and stamp["nanosec"] > 0
+        expected = {"stamp_ns": stamp["sec"] * 10**9 + stamp["nanosec"], **expected}
+    data = from_msg(msg)
+    assert type(data).__name__ == type_name.split("/")[-1]
+    assert data.as_dict(nested=True) == expected
+    assert data != type(data)()
+    back = to_msg(data)
+    assert type(back) is type(msg)
+    assert to_plain(back) == to_plain(msg)
+    assert from_msg(back) == data

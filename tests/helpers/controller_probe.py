@@ -33,6 +33,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 
+from mwm_common.ros_messages import msg_to_dict
 from mwm_interfaces.msg import ActuatorCommand, ControllerStatus, MachineState, OperatorInput
 
 RPM = 2.0 * math.pi / 60.0
@@ -101,19 +102,7 @@ class Probe(Node):
 
 
 def cmd_dict(msg: ActuatorCommand | None) -> dict[str, Any] | None:
-    if msg is None:
-        return None
-    return {
-        "pump_current_a": msg.pump_current_a,
-        "pump_current_b": msg.pump_current_b,
-        "motor_current": msg.motor_current,
-        "engine_speed_request": msg.engine_speed_request,
-        "gear_request": int(msg.gear_request),
-        "brake_torque_front": msg.brake_torque_front,
-        "brake_torque_rear": msg.brake_torque_rear,
-        "diff_lock": bool(msg.diff_lock),
-        "park_brake_release": bool(msg.park_brake_release),
-    }
+    return None if msg is None else msg_to_dict(msg, stamp=False)
 
 
 def diag_dict(arr: DiagnosticArray | None) -> dict[str, Any] | None:
@@ -130,28 +119,7 @@ def diag_dict(arr: DiagnosticArray | None) -> dict[str, Any] | None:
 
 
 def status_dict(s: ControllerStatus | None) -> dict[str, Any] | None:
-    if s is None:
-        return None
-    return {
-        f: getattr(s, f)
-        for f in (
-            "drive_mode",
-            "direction",
-            "engine_speed_demand",
-            "pump_displacement_demand",
-            "motor_displacement_demand",
-            "gear_demand",
-            "hst_brake_fraction",
-            "duty_pump_a",
-            "duty_pump_b",
-            "duty_motor",
-            "supply_limited",
-            "plant_state_stale",
-            "rejected_inputs",
-            "pwm_frequency_pump",
-            "pwm_frequency_motor",
-        )
-    }
+    return None if s is None else msg_to_dict(s, stamp=False)
 
 
 def make_state(rpm: float, v: float, gear: int) -> MachineState:
