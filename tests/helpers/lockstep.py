@@ -11,6 +11,8 @@ from collections.abc import Callable
 from typing import Any
 
 from helpers.ros_probe import RosProbe
+from mwm_common.lockstep import ns_of, tick_time
+from mwm_common.ros_messages import to_msg
 from mwm_hst_controller.control import HstController, OperatorCommand, PlantFeedback
 from mwm_interfaces.msg import OperatorInput
 from mwm_plant.physics import Plant
@@ -18,18 +20,12 @@ from mwm_plant.physics import Plant
 
 def key_of(state: Any) -> int:
     """The stamp of a machine_state [ns]."""
-    return int(state.header.stamp.sec) * 10**9 + int(state.header.stamp.nanosec)
-
-
-def t_of(k: int) -> float:
-    """The stamp of tick k in seconds, as the nodes see it."""
-    return round(k * 0.01 * 1e9) * 1e-9
+    return ns_of(state.header.stamp)
 
 
 def operator_input(op: OperatorCommand) -> OperatorInput:
-    return OperatorInput(
-        direction=op.direction, accelerator_pedal=op.accelerator_pedal, brake_pedal=op.brake_pedal
-    )
+    """The OperatorInput message of an operator command (every field)."""
+    return to_msg(op)
 
 
 class StampedAnswers:
@@ -66,7 +62,7 @@ def offline_run(operator: Callable[[int], OperatorCommand], ticks: int) -> dict[
     ctl = HstController()
     for k in range(ticks):
         st = pl.state()
-        out = ctl.update(t_of(k), operator(k), PlantFeedback.from_state(st))
+        out = ctl.update(tick_time(k), operator(k), PlantFeedback.from_state(st))
         pl.set_command(**out.command_kwargs())
         pl.advance(0.01)
     return pl.state()
