@@ -99,8 +99,12 @@ def test_two_machines_side_by_side_and_reset(
             both()
         assert p1.states[-1].velocity > 0.5
         assert p2.states[-1].velocity == 0.0 and p2.states[-1].position == 0.0
-        cli = p1.node.create_client(Trigger, "reset")
+        cli = p1.node.create_client(Trigger, "plant_node/reset")
         assert cli.wait_for_service(timeout_sec=10)
+        # node-private (~/reset): /m1/plant_node/reset, not /reset or /m1/reset
+        services = {name for name, _ in p1.node.get_service_names_and_types()}
+        assert {"/m1/plant_node/reset", "/m2/plant_node/reset"} <= services
+        assert not {"/reset", "/m1/reset", "/m2/reset"} & services
         fut = cli.call_async(Trigger.Request())
         p1.executor.spin_until_future_complete(fut, timeout_sec=10)
         assert fut.result() is not None and fut.result().success

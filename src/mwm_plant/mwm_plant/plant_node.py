@@ -6,7 +6,8 @@ Topics (all names relative, so ``--ros-args -r __ns:=/machine2`` runs a second m
              /clock            rosgraph_msgs/Clock (lockstep mode only; global by nature)
   subscribes actuator_command  mwm_interfaces/ActuatorCommand
              work_environment  mwm_interfaces/WorkEnvironment
-Services:    reset             std_srvs/Trigger: machine back to rest at the origin, engine idling
+Services:    ~/reset           std_srvs/Trigger: machine back to rest at the origin, engine idling
+                               (node-private: ``/<ns>/plant_node/reset``)
 
 Real-time mode (default): a wall-clock timer at ``rate_hz`` advances the physics by the
 monotonic time elapsed since the last tick (fixed internal step, remainder carried), so the
@@ -200,7 +201,7 @@ class PlantNode(Node):
             reliable,
         )
         self.lost_reported = (0, 0)
-        self.srv_reset = self.create_service(Trigger, "reset", self._on_reset)
+        self.srv_reset = self.create_service(Trigger, "~/reset", self._on_reset)
 
         # counters and watchdog
         self.states_published = 0
