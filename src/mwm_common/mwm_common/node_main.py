@@ -9,8 +9,12 @@
   ``<node>: <what is wrong>``, to stderr and return exit code 2; no traceback.
 - Parameters given (``-p``, ``--params-file``) but not declared by the node are refused the same
   way, naming the closest declared name (a misspelt ``-p lockstp:=true`` must not run silently).
-- SIGINT / SIGTERM (rclpy's handlers) and Ctrl-C end the spin; the node is destroyed and rclpy shut
-  down, exit code 0. `SystemExit(code)` raised by a node callback ends the node with that code.
+- SIGINT / SIGTERM and Ctrl-C are a clean stop, exit code 0 and no traceback, whenever they come
+  (`mwm_common.shutdown`; from the first instant when the node runs through `mwm_common.start`):
+  before ``rclpy.init`` nothing is started, while the node is built it is not spun, later
+  rclpy's handlers end the spin; then the node is destroyed and rclpy shut down. A second signal
+  while it stops changes nothing. `SystemExit(code)` raised by a node callback ends the node with
+  that code.
 
 `counting(gaps, callback)` wraps a subscription callback so that messages lost before it (DDS
 queue overflow under a flood) are counted in a `mwm_common.counters.SequenceGaps`; report
@@ -32,6 +36,7 @@ from rclpy.node import Node
 
 from .counters import SequenceGaps
 from .errors import EXIT_USER_ERROR, UserError, unknown_keys_message
+from .shutdown import install_stop_handlers, stop_requested
 
 # parameters every rclpy node may receive without declaring them itself
 _ALWAYS_ALLOWED = re.compile(r"^(use_sim_time|start_type_description_service|qos_overrides\..*)$")
@@ -89,6 +94,11 @@ def params_file_errors(args: list[str] | None) -> str | None:
     return None
 
 
+def stopping() -> bool:
+    """A stop signal came, or the ROS context is down (rclpy's handlers shut it down)."""
+    return stop_requested() is not None or not rclpy.ok()
+
+
 def run_node(
     name: str,
     make_node: Callable[[], Node],
@@ -101,10 +111,13 @@ def run_node(
     if help_text is not None and wants_help(args):
         print(help_text(), end="")
         return 0
+    install_stop_handlers()  # before rclpy.init: a SIGTERM now must not end the process (143)
     problem = params_file_errors(args)
     if problem is not None:
         print(f"{name}: {problem}", file=sys.stderr)
         return EXIT_USER_ERROR
+    if stop_requested() is not None:
+        return 0  # stopped while Python was importing: nothing started yet
     try:
         rclpy.init(args=args)
     except RuntimeError as exc:  # RCLError: e.g. a parameter file that does not parse
@@ -113,13 +126,20 @@ def run_node(
     node: Node | None = None
     code = 0
     try:
+        # made now: rclpy.spin() / spin_once() would make it on first use, and fail noisily
+        # (in Executor.__del__) if a signal had shut the context down just before
+        rclpy.get_global_executor()
         try:
-            node = make_node()
-            check_declared(node)
+            if not stopping():
+                node = make_node()
+                check_declared(node)
         except (ValueError, OSError, ParameterException) as exc:
+            if stopping():  # the context went down under the constructor: not the user's
+                raise ExternalShutdownException() from exc
             # while the node is built these are the user's: a bad value, a missing file
             raise UserError(one_line(exc)) from exc
-        (spin or rclpy.spin)(node)
+        if node is not None and not stopping():
+            (spin or rclpy.spin)(node)
     except UserError as exc:
         print(f"{name}: {one_line(exc)}", file=sys.stderr)
         code = EXIT_USER_ERROR
@@ -128,9 +148,9 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # RCLError from spin or a callback when SIGINT/SIGTERM shut the context down between
-        # the node's construction and the spin: a clean stop, not a failure
-        if rclpy.ok():
+        # RCLError from the constructor, spin or a callback (a publisher's or timer's context
+        # is invalid) when a signal shut the context down meanwhile: a clean stop
+        if not stopping():
             raise
     finally:
         if node is not None:

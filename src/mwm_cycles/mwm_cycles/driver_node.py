@@ -27,8 +27,8 @@ messages go out at ``rate_hz`` from the latest step.
 At the end of the scenario the node gives the final input (neutral, lever released, brake pedal
 down) for ``final_hold_s`` (machine time), writes the summary, logs it and exits: code 0 when
 the cycle was completed, 1 when it failed (engine stall, time limit) or was aborted, 2 on a bad
-parameter or scenario file (one line on stderr naming the parameter), 130 when interrupted
-before the end.
+parameter or scenario file (one line on stderr naming the parameter); stopped by SIGINT or
+SIGTERM before the end: no summary, one line saying so, exit 0 (as every node).
 
 Aborted runs (one line ``driver_node: run aborted: ...`` on stderr, exit 1, no summary): a
 machine_state older than the last one (machine time went backwards: the plant was restarted or
@@ -405,7 +405,8 @@ def _clean(obj: Any) -> Any:
 
 
 def spin(node: Node) -> None:
-    """Spin until the run is over; ``SystemExit`` with the run's exit code (130: interrupted)."""
+    """Spin until the run is over; ``SystemExit`` with the run's exit code. Stopped by a signal
+    before the end: returns (exit 0, no summary)."""
     assert isinstance(node, DriverNode)
     next_diag = time.monotonic()
     try:
@@ -418,7 +419,8 @@ def spin(node: Node) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     if not node.finished:
-        raise SystemExit(130)
+        print(f"{NODE_NAME}: stopped before the end of the run: no summary", file=sys.stderr)
+        return
     node.publish_diagnostics()
     # let the last messages go out before the node goes away
     end = time.monotonic() + 0.2

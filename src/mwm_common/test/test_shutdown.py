@@ -1,0 +1,65 @@
+"""mwm_common.shutdown: a stop signal is booked, not raised, not fatal."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from collections.abc import Iterator
+
+import pytest
+
+from mwm_common import shutdown
+
+
+@pytest.fixture
+def restored_handlers() -> Iterator[None]:
+    saved = {sig: signal.getsignal(sig) for sig in shutdown.STOP_SIGNALS}
+    booked = list(shutdown._requested)  # noqa: SLF001
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        shutdown._requested[:] = booked  # noqa: SLF001
+
+
+@pytest.mark.usefixtures("restored_handlers")
+def test_signals_are_booked_in_order() -> None:
+    shutdown._requested.clear()  # noqa: SLF001
+    assert shutdown.install_stop_handlers()
+    assert shutdown.stop_requested() is None
+    os.kill(os.getpid(), signal.SIGTERM)  # would end the process (143) without the handler
+    os.kill(os.getpid(), signal.SIGINT)  # would raise KeyboardInterrupt
+    assert shutdown.stop_requested() == signal.SIGTERM
+    assert shutdown._requested == [signal.SIGTERM, signal.SIGINT]  # noqa: SLF001
+
+
+def test_handlers_only_from_the_main_thread() -> None:
+    import threading
+
+    result: list[bool] = []
+    t = threading.Thread(target=lambda: result.append(shutdown.install_stop_handlers()))
+    t.start()
+    t.join()
+    assert result == [False]
+
+
+def test_sigterm_during_a_slow_import_is_no_death() -> None:
+    """A process that installs the handlers and then is SIGTERMed while busy exits normally."""
+    code = textwrap.dedent(
+        """
+        import os, signal, sys
+        from mwm_common.shutdown import install_stop_handlers, stop_requested
+        install_stop_handlers()
+        os.kill(os.getpid(), signal.SIGTERM)
+        sum(range(10**6))  # still running: the signal was only booked
+        print("stopped by", stop_requested())
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == f"stopped by {int(signal.SIGTERM)}"
+
