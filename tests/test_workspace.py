@@ -123,22 +123,67 @@ def test_ament_python_package_installed(pkg_dir: Path) -> None:
         assert exe.is_file() and os.access(exe, os.X_OK), f"{exe} missing"
 
 
-def test_ros2run_reports_unknown_executable() -> None:
-    out = subprocess.run(
-        [str(WORKSPACE.ws / "ros2run"), "mwm_plant", "no_such_executable"],
+def _ros2run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [str(WORKSPACE.ws / "ros2run"), *args],
         capture_output=True,
         text=True,
         timeout=60,
         check=False,
     )
+
+
+def test_ros2run_reports_unknown_executable() -> None:
+    out = _ros2run("mwm_plant", "no_such_executable")
     assert out.returncode != 0
     assert "No executable 'no_such_executable'" in out.stderr
-    out = subprocess.run(
-        [str(WORKSPACE.ws / "ros2run"), "no_such_package", "x"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
+    out = _ros2run("no_such_package", "x")
     assert out.returncode != 0
     assert "Package 'no_such_package' not found" in out.stderr
+
+
+def _setup_cfg(pkg_dir: Path) -> configparser.ConfigParser:
+    cfg = configparser.ConfigParser()
+    cfg.read(pkg_dir / "setup.cfg")
+    return cfg
+
+
+@pytest.mark.parametrize("pkg_dir", AMENT_PYTHON, ids=lambda p: p.name)
+def test_setup_cfg_metadata_is_package_xml(pkg_dir: Path) -> None:
+    """setup.cfg's name, version, licence and maintainer are those of package.xml."""
+    xml = _package_xml(pkg_dir)
+    meta = _setup_cfg(pkg_dir)["metadata"]
+    maintainer = xml.find("maintainer")
+    assert maintainer is not None
+    assert meta["name"] == xml.findtext("name") == pkg_dir.name
+    assert meta["version"] == xml.findtext("version")
+    assert meta["license"] == xml.findtext("license")
+    assert (meta["maintainer"], meta["maintainer_email"]) == (
+        maintainer.text,
+        maintainer.get("email"),
+    )
+
+
+def test_one_licence_and_its_text() -> None:
+    """Every package.xml names the same licence; LICENSE at the root is its text."""
+    licences = {_package_xml(x.parent).findtext("license") for x in SRC.glob("*/package.xml")}
+    assert licences == {"Apache-2.0"}
+    head = " ".join((WORKSPACE.repo / "LICENSE").read_text().split()[:4])
+    assert head == "Apache License Version 2.0,"
+
+
+@pytest.mark.parametrize("pkg_dir", AMENT_PYTHON, ids=lambda p: p.name)
+def test_setup_cfg_data_files_installed(pkg_dir: Path) -> None:
+    """Each file that a pattern of [options.data_files] matches is installed to its folder,
+    and the patterns of the shipped folders match something (config, launch, dbc, ...)."""
+    cfg = _setup_cfg(pkg_dir)
+    assert cfg.has_section("options.data_files")
+    prefix = WORKSPACE.install / pkg_dir.name
+    for target, patterns in cfg["options.data_files"].items():
+        for pattern in patterns.split():
+            files = [f for f in sorted(pkg_dir.glob(pattern)) if f.is_file()]
+            folder = Path(pattern).parent
+            shipped = [f for f in (pkg_dir / folder).glob("*") if not f.name.startswith(".")]
+            assert files or not shipped, f"{pattern} matches none of {shipped}"
+            for f in files:
+                assert (prefix / target / f.name).is_file(), f"{f} not installed to {target}"

@@ -1,51 +1,5 @@
-"""setuptools build script of the mwm_bringup ament_python package.
+"""setuptools build script of mwm_bringup: all of it is declared in setup.cfg."""
 
-Built by colcon (`bash ros2_ws/setup.sh`, or `colcon build` under a stock ROS 2 Jazzy).
-"""
+from setuptools import setup
 
-import os
-from glob import glob
-
-from setuptools import find_packages, setup
-
-package_name = "mwm_bringup"
-
-# Executables started by `ros2 run mwm_bringup <executable>` (here: `ros2_ws/ros2run`),
-# installed to lib/mwm_bringup/<executable>.
-# Add one line per executable:
-#     "<executable> = <python module>:<function>",
-console_scripts: list[str] = [
-    "recorder_node = mwm_bringup.recorder_node:main",
-    "mwm-graph = mwm_bringup.run:main",
-    "mwm-analyze = mwm_bringup.analysis:main",
-]
-
-
-def package_files(pattern: str) -> list[str]:
-    """Files matching ``pattern`` (relative to this folder), without hidden files like .gitkeep."""
-    return sorted(f for f in glob(pattern) if os.path.isfile(f))
-
-
-data_files = [
-    ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
-    (f"share/{package_name}", ["package.xml"]),
-    ("bin", package_files("bin/*")),
-    (f"share/{package_name}/config", package_files("config/*.yaml")),
-    (f"share/{package_name}/launch", package_files("launch/*")),
-]
-
-setup(
-    name=package_name,
-    version="0.1.0",
-    packages=find_packages(exclude=["test", "test.*"]),
-    # an empty glob installs nothing
-    data_files=[(target, files) for target, files in data_files if files],
-    install_requires=["setuptools"],
-    zip_safe=True,
-    maintainer="mwm-hil maintainers",
-    maintainer_email="mwm-hil@example.com",
-    description="Launch and parameter files of the mwm-hil emulator.",
-    license="Apache-2.0",
-    extras_require={"test": ["pytest"]},
-    entry_points={"console_scripts": console_scripts},
-)
+setup()
