@@ -121,6 +121,13 @@ def test_ament_python_package_installed(pkg_dir: Path) -> None:
     for name in scripts:
         exe = WORKSPACE.executable(pkg, name)
         assert exe.is_file() and os.access(exe, os.X_OK), f"{exe} missing"
+    # a node's executable is mwm_common.start:main, which runs its mwm_common.nodes entry
+    for ep in entry_points:
+        parser = configparser.ConfigParser()
+        parser.read(ep)
+        if parser.has_section("mwm_common.nodes"):
+            for name in parser["mwm_common.nodes"]:
+                assert parser.get("console_scripts", name) == "mwm_common.start:main", name
 
 
 def _ros2run(*args: str) -> subprocess.CompletedProcess[str]:

@@ -36,7 +36,7 @@ from rclpy.node import Node
 
 from .counters import SequenceGaps
 from .errors import EXIT_USER_ERROR, UserError, unknown_keys_message
-from .shutdown import install_stop_handlers, stop_requested
+from .shutdown import ignore_stop_signals, install_stop_handlers, stop_requested
 
 # parameters every rclpy node may receive without declaring them itself
 _ALWAYS_ALLOWED = re.compile(r"^(use_sim_time|start_type_description_service|qos_overrides\..*)$")
@@ -159,6 +159,7 @@ def run_node(
             except (KeyboardInterrupt, ExternalShutdownException, RuntimeError):
                 pass
         rclpy.try_shutdown()
+        ignore_stop_signals()
     return code
 
 

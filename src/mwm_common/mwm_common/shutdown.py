@@ -35,6 +35,15 @@ def install_stop_handlers() -> bool:
     return True
 
 
+def ignore_stop_signals() -> None:
+    """The node has stopped: from now on SIGINT and SIGTERM are ignored. Otherwise Python's
+    finalisation would put the default actions back, and a late signal (the second Ctrl-C under
+    ``ros2 launch``) would end the process with -2 / -15 instead of its exit code."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+
+
 def stop_requested() -> int | None:
     """The first stop signal received since the handlers were installed, or None."""
     return _requested[0] if _requested else None

@@ -1,4 +1,4 @@
-"""mwm_common.shutdown: a stop signal is booked, not raised, not fatal."""
+"""mwm_common.shutdown / mwm_common.start: a stop signal is booked, not raised, not fatal."""
 
 from __future__ import annotations
 
@@ -37,6 +37,16 @@ def test_signals_are_booked_in_order() -> None:
     assert shutdown._requested == [signal.SIGTERM, signal.SIGINT]  # noqa: SLF001
 
 
+@pytest.mark.usefixtures("restored_handlers")
+def test_after_the_stop_signals_are_ignored() -> None:
+    """Ignored, not handled: Python's finalisation puts the default action back for signals it
+    handles (a late SIGINT would end the process with -2), not for ignored ones."""
+    shutdown.install_stop_handlers()
+    shutdown.ignore_stop_signals()
+    assert [signal.getsignal(s) for s in shutdown.STOP_SIGNALS] == [signal.SIG_IGN] * 2
+
+
+@pytest.mark.usefixtures("restored_handlers")
 def test_handlers_only_from_the_main_thread() -> None:
     import threading
 
@@ -63,3 +73,12 @@ def test_sigterm_during_a_slow_import_is_no_death() -> None:
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == f"stopped by {int(signal.SIGTERM)}"
 
+
+def test_start_refuses_an_unknown_executable_name() -> None:
+    code = "import sys; from mwm_common.start import main; sys.argv[0] = 'no_such_node'; "
+    code += "sys.exit(main())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    assert out.stderr.strip() == (
+        "no_such_node: not a node executable (no mwm_common.nodes entry point)"
+    )
