@@ -171,6 +171,17 @@ def test_setup_cfg_metadata_is_package_xml(pkg_dir: Path) -> None:
     )
 
 
+def test_readme_layout_says_where_the_parameter_files_are() -> None:
+    """plant.yaml lives where the README's layout says; the other packages' in config/."""
+    readme = (WORKSPACE.repo / "README.md").read_text()
+    layout = readme[readme.index("## Layout") :]
+    assert "mwm_plant/config/plant.yaml" in layout and "*/config/*.yaml" in layout
+    assert (SRC / "mwm_plant" / "mwm_plant" / "config" / "plant.yaml").is_file()
+    assert not (SRC / "mwm_plant" / "config").exists()
+    installed = WORKSPACE.install / "mwm_plant" / "share" / "mwm_plant" / "config" / "plant.yaml"
+    assert installed.is_file()
+
+
 def test_one_licence_and_its_text() -> None:
     """Every package.xml names the same licence; LICENSE at the root is its text."""
     licences = {_package_xml(x.parent).findtext("license") for x in SRC.glob("*/package.xml")}
