@@ -26,15 +26,17 @@ import time
 from pathlib import Path
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mwm_common.counters import SequenceGaps
+from mwm_common.diagnostics import OK, WARN, LossReport, Status, topic_counts
 from mwm_common.errors import UserError, check_number
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_diagnostics import publish_diagnostics
 
 from .bagcheck import RECORDER_COUNTS_KEY
 from .bagio import typestore
@@ -117,7 +119,7 @@ class RecorderNode(Node):
         self.closed = False
         self.counts: dict[str, int] = {}
         self.gaps: dict[str, SequenceGaps] = {}
-        self._lost_reported: dict[str, int] = {}
+        self._losses = LossReport()
         qos = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE)
         for rel in topics:
             msgtype = TOPICS[rel]
@@ -126,7 +128,6 @@ class RecorderNode(Node):
             cid = self.writer.add_topic(name, msgtype)
             self.counts[name] = 0
             self.gaps[name] = SequenceGaps()
-            self._lost_reported[name] = 0
             sub.callback = counting(
                 self.gaps[name], self._writer_cb(cid, name), lambda s=sub: s.get_publisher_count()
             )
@@ -168,36 +169,27 @@ class RecorderNode(Node):
     def _publish_diagnostics(self) -> None:
         if self.closed:
             return
-        values: dict[str, str] = {}
-        new_lost: dict[str, int] = {}
-        for name, g in self.gaps.items():
-            base = name.rsplit("/", 1)[-1] or name
-            values[f"{base}_received"] = str(g.received)
-            values[f"{base}_lost"] = str(g.lost)
-            if g.lost > self._lost_reported[name]:
-                new_lost[base] = g.lost - self._lost_reported[name]
-            self._lost_reported[name] = g.lost
+        bases = {name: name.rsplit("/", 1)[-1] or name for name in self.gaps}
+        values = topic_counts({bases[n]: g for n, g in self.gaps.items()}, sep="_")
+        new_lost = {bases[n]: k for n, k in self._losses.since_last(self.gaps).items()}
         values["chunks_written"] = str(self.writer.chunks)
         values["bytes_written"] = str(self.writer.bytes_written)
         values["flush_period_s"] = f"{self.writer.flush_period_s:g}"
         values["last_flush_age_s"] = f"{time.monotonic() - self.writer.last_flush:.3f}"
-        warn = bool(new_lost)
         message = (
             "lost before the recorder in the last second: "
             + ", ".join(f"{k} {v}" for k, v in new_lost.items())
-            if warn
+            if new_lost
             else "ok"
         )
-        status = DiagnosticStatus(
-            level=bytes([1 if warn else 0]),
-            name=f"{self.get_fully_qualified_name()}: recorder",
-            message=message,
+        status = Status(
+            f"{self.get_fully_qualified_name()}: recorder",
+            WARN if new_lost else OK,
+            message,
+            values,
             hardware_id="mwm_bringup",
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
         )
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diag.publish(arr)
+        publish_diagnostics(self, self.pub_diag, [status])
 
     def close(self) -> None:
         """Finish the recording (MCAP summary and footer, final metadata.yaml)."""

@@ -17,7 +17,7 @@ import sys
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -30,8 +30,10 @@ from mwm_can_bridge.j1939.mapping import Command, OperatorState, PlantState
 from mwm_can_bridge.j1939.runner import BridgeRunner
 from mwm_can_bridge.params import declarations, settings_from
 from mwm_common.counters import SequenceGaps
+from mwm_common.diagnostics import OK, WARN, LossReport, Status, topic_counts
 from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, one_line, run_node
+from mwm_common.ros_diagnostics import publish_diagnostics
 from mwm_interfaces.msg import ActuatorCommand, MachineState, OperatorInput
 
 
@@ -73,7 +75,7 @@ class CanBridgeNode(Node):
         self.bridge = J1939Bridge(self.codec, self.cfg, self.bus.send, self._on_command)
         self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", QoSProfile(depth=10))
         self.gaps: dict[str, SequenceGaps] = {}
-        self._gaps_reported: dict[str, int] = {}
+        self._losses = LossReport()
         self._subscribe(MachineState, "machine_state", self._on_state, qos_profile_sensor_data)
         if st.forward_operator_input:
             self._subscribe(
@@ -96,7 +98,6 @@ class CanBridgeNode(Node):
 
     def _subscribe(self, msg_type: Any, topic: str, callback: Any, qos: Any) -> None:
         gaps = self.gaps[topic] = SequenceGaps()
-        self._gaps_reported[topic] = 0
         holder: list[Any] = []
         sub = self.create_subscription(
             msg_type,
@@ -146,45 +147,39 @@ class CanBridgeNode(Node):
                 raise
 
     def _publish_diagnostics(self) -> None:
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
         now = time.monotonic()
         items = self.bridge.diagnostics(
             now, self.bus.counters, self.bus.is_up, self.bus.channel_info
         )
         items.append(self.runner.rxq.diag_item(now, self.cfg.recent_window))
+        statuses = []
         for item in items:
-            st = DiagnosticStatus()
-            st.level = bytes([item.level])
-            st.name = f"can_bridge_node: {item.name}"
-            st.message = item.message
-            st.hardware_id = self._hardware_id
             vals = dict(item.values)
             if item.name == "can bus" and self.bus.last_error:
                 vals["last_error"] = self.bus.last_error
-            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
-            arr.status.append(st)
-        arr.status.append(self._topics_status())
-        self._pub_diag.publish(arr)
+            statuses.append(
+                Status(
+                    f"can_bridge_node: {item.name}",
+                    item.level,
+                    item.message,
+                    vals,
+                    self._hardware_id,
+                )
+            )
+        statuses.append(self._topics_status())
+        publish_diagnostics(self, self._pub_diag, statuses)
 
-    def _topics_status(self) -> DiagnosticStatus:
+    def _topics_status(self) -> Status:
         """Messages of the subscribed topics received and lost before the callback (DDS
         queue overflow, from publication sequence numbers); WARN while losing."""
-        st = DiagnosticStatus()
-        st.name = "can_bridge_node: ros inputs"
-        st.hardware_id = self._hardware_id
-        vals: list[KeyValue] = []
-        losing = []
-        for topic, gaps in self.gaps.items():
-            vals.append(KeyValue(key=f"{topic}.received", value=str(gaps.received)))
-            vals.append(KeyValue(key=f"{topic}.lost", value=str(gaps.lost)))
-            if gaps.lost > self._gaps_reported[topic]:
-                losing.append(f"{topic} ({gaps.lost - self._gaps_reported[topic]})")
-            self._gaps_reported[topic] = gaps.lost
-        st.values = vals
-        st.level = bytes([1 if losing else 0])
-        st.message = "messages lost: " + ", ".join(losing) if losing else "no messages lost"
-        return st
+        losing = [f"{t} ({n})" for t, n in self._losses.since_last(self.gaps).items()]
+        return Status(
+            "can_bridge_node: ros inputs",
+            WARN if losing else OK,
+            "messages lost: " + ", ".join(losing) if losing else "no messages lost",
+            topic_counts(self.gaps),
+            self._hardware_id,
+        )
 
     def destroy_node(self) -> None:
         runner = getattr(self, "runner", None)  # absent when the configuration was refused

@@ -52,7 +52,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -60,8 +60,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mwm_common.counters import SequenceGaps
+from mwm_common.diagnostics import ERROR, WARN, Status, topic_counts
 from mwm_common.errors import UserError, check_number
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_diagnostics import publish_diagnostics
 from mwm_cycles.cycles.metrics import summarize
 from mwm_cycles.cycles.operator import (
     DriverStep,
@@ -312,36 +314,27 @@ class DriverNode(Node):
         if self.gaps.lost > self._lost_reported:
             self._lost_reported = self.gaps.lost
             self._loss_warn_until = wall + 1.0
-        diag = DiagnosticStatus()
-        diag.name = f"{self.get_fully_qualified_name()}: scenario driver"
-        diag.hardware_id = "mwm_cycles"
+        diag = Status(
+            f"{self.get_fully_qualified_name()}: scenario driver", hardware_id="mwm_cycles"
+        )
         if self.abort_reason:
-            diag.level = DiagnosticStatus.ERROR
-            diag.message = "run aborted: " + self.abort_reason
+            diag.level, diag.message = ERROR, "run aborted: " + self.abort_reason
         elif wall < self._loss_warn_until:
-            diag.level = DiagnosticStatus.WARN
+            diag.level = WARN
             diag.message = (
                 f"messages lost before the callback (overload): machine_state {self.gaps.lost}"
             )
-        else:
-            diag.level = DiagnosticStatus.OK
-            diag.message = "ok"
-        values = {
+        diag.values = {
             "scenario": self.scenario.name,
             "drive_mode": self.scenario.drive_mode,
             "status": self.driver.status,
             "machine_time_s": "" if self.last_key is None else f"{self.last_key * 1e-9:.3f}",
             "states": str(self.states),
             "repeated_states": str(self.repeats),
-            "machine_state_received": str(self.gaps.received),
-            "machine_state_lost": str(self.gaps.lost),
+            **topic_counts({"machine_state": self.gaps}, sep="_"),
             "finished": str(self.finished),
         }
-        diag.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [diag]
-        self.pub_diag.publish(arr)
+        publish_diagnostics(self, self.pub_diag, [diag])
 
     # -- the end --------------------------------------------------------------------------------
 
