@@ -88,39 +88,29 @@ def assert_clean_stop(proc: ManagedProcess, node: str) -> None:
     assert not unclean, f"{node}: {unclean[:5]}\n{out}"
 
 
+@pytest.mark.parametrize("when", ["when_up", "right_after_start"])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.parametrize("node", list(NODES))
-def test_signal_when_up(
+def test_signal(
     node: str,
     sig: int,
+    when: str,
     procs: ProcessGroup,
     workspace: Workspace,
     tmp_path: Path,
     can_hub: str,
 ) -> None:
     proc = start(procs, workspace, node, tmp_path, can_hub)
-    proc.wait_for_line(NODES[node][1], timeout=60)
-    os.kill(proc.pid, sig)
-    assert_clean_stop(proc, node)
-
-
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-@pytest.mark.parametrize("node", list(NODES))
-def test_signal_right_after_start(
-    node: str,
-    sig: int,
-    procs: ProcessGroup,
-    workspace: Workspace,
-    tmp_path: Path,
-    can_hub: str,
-) -> None:
-    proc = start(procs, workspace, node, tmp_path, can_hub)
-    after = wait_until_catching(proc, signal.SIGTERM)
-    os.kill(proc.pid, sig)
-    print(f"{node}: catches SIGTERM {after:.3f} s after the start; signalled then")
-    assert_clean_stop(proc, node)
     ready = NODES[node][1]
-    assert not any(ready in ln for ln in proc.lines), "the signal came too late to test this"
+    if when == "when_up":
+        proc.wait_for_line(ready, timeout=60)
+    else:
+        after = wait_until_catching(proc, signal.SIGTERM)
+        print(f"{node}: catches SIGTERM {after:.3f} s after the start; signalled then")
+    os.kill(proc.pid, sig)
+    assert_clean_stop(proc, node)
+    if when == "right_after_start":
+        assert not any(ready in ln for ln in proc.lines), "the signal came too late to test this"
 
 
 @pytest.mark.parametrize("node", list(NODES))
