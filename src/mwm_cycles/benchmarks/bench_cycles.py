@@ -25,22 +25,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mwm_cycles.cycles.catalogue import CATALOGUE, MODES
 from mwm_cycles.cycles.runner import MachineConfig, run_scenario
 from mwm_cycles.cycles.scenario import load_scenario
 from mwm_cycles.cycles.study import Job, executor, run_jobs, sweep
-
-CATALOGUE = (
-    "kick_down",
-    "accel_decel",
-    "max_speed",
-    "tinker_fwd_rev",
-    "mode_a_1500",
-    "mode_a_1800",
-    "mode_a_2000",
-    "mode_a_2200",
-    "mode_b",
-)
-MODES = ("normal", "optimal")
 
 
 def live_run(name: str, mode: str, domain: int) -> tuple[dict[str, Any], float]:

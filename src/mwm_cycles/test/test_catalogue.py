@@ -13,22 +13,10 @@ from typing import Any
 
 import pytest
 
+from mwm_cycles.cycles.catalogue import CATALOGUE, MODES
 from mwm_cycles.cycles.runner import MachineConfig
 from mwm_cycles.cycles.scenario import load_scenario
 from mwm_cycles.cycles.study import Job, executor, run_jobs
-
-CATALOGUE = (
-    "kick_down",
-    "accel_decel",
-    "max_speed",
-    "tinker_fwd_rev",
-    "mode_a_1500",
-    "mode_a_1800",
-    "mode_a_2000",
-    "mode_a_2200",
-    "mode_b",
-)
-MODES = ("normal", "optimal")
 
 Runs = dict[tuple[str, str], dict[str, Any]]
 

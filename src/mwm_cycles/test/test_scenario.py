@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from mwm_cycles.cycles.catalogue import CATALOGUE
 from mwm_cycles.cycles.scenario import (
     ScenarioError,
     load_scenario,
@@ -15,18 +16,6 @@ from mwm_cycles.cycles.scenario import (
     shipped_dir,
     shipped_names,
 )
-
-CATALOGUE = {
-    "kick_down",
-    "accel_decel",
-    "max_speed",
-    "tinker_fwd_rev",
-    "mode_a_1500",
-    "mode_a_1800",
-    "mode_a_2000",
-    "mode_a_2200",
-    "mode_b",
-}
 
 GOOD = """\
 name: t
@@ -49,7 +38,7 @@ def error_of(text: str) -> str:
 
 def test_catalogue_is_shipped_and_valid() -> None:
     names = set(shipped_names())
-    assert CATALOGUE <= names, CATALOGUE - names
+    assert set(CATALOGUE) <= names, set(CATALOGUE) - names
     for n in names:
         sc = load_scenario(n)
         assert sc.segments and sc.name == n
