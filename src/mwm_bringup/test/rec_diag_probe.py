@@ -11,10 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from probe_util import run_until_interrupted, wait_matched
 from rclpy.node import Node
 
 
@@ -35,21 +35,9 @@ def main() -> int:
                 print(f"DIAG {level} {json.dumps(values)}", flush=True)
 
     sub = node.create_subscription(DiagnosticArray, "diagnostics", on_diag, 10)
-    deadline = time.monotonic() + 30.0
-    while sub.get_publisher_count() == 0:
-        rclpy.spin_once(node, timeout_sec=0.05)
-        if time.monotonic() > deadline:
-            print("NOT MATCHED", flush=True)
-            return 1
-    print("MATCHED", flush=True)
-    try:
-        rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    if not wait_matched(node, sub.get_publisher_count):
+        return 1
+    return run_until_interrupted(node)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from probe_util import run_until_interrupted, wait_matched
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -78,14 +79,10 @@ def main() -> int:
     a = ap.parse_args()
     rclpy.init()
     node = Pub(a.ns, depth=10 if a.flood else 100)
-    deadline = time.monotonic() + 30.0
-    while node.state.get_subscription_count() == 0:
-        rclpy.spin_once(node, timeout_sec=0.05)
-        if time.monotonic() > deadline:
-            print("NOT MATCHED", flush=True)
-            return 1
-    print("MATCHED", flush=True)
-    try:
+    if not wait_matched(node, node.state.get_subscription_count):
+        return 1
+
+    def run() -> None:
         if a.flood:
             time.sleep(1.0)  # the recorder's side of the match, too
             node.publish_state()
@@ -99,12 +96,8 @@ def main() -> int:
                 time.sleep(1.0)
         node.create_timer(0.01, node.tick)
         rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    return run_until_interrupted(node, run)
 
 
 if __name__ == "__main__":
