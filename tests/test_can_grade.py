@@ -227,31 +227,27 @@ def grade_run(workspace: Workspace, domain_ids: DomainIdAllocator) -> Iterator[d
             print(group.report())
 
 
-def _print(name: str, r: dict[str, float]) -> None:
+def _assert_held(name: str, r: dict[str, float]) -> None:
+    """The machine held for the whole HOLD_S within CREEP_LIMIT, the park brake applied."""
     print(
         f"{name}: at rest {r['t_rest']:.2f} s after the loss, creep max {1000 * r['creep']:.2f} mm"
         f" over {r['span']:.1f} s (drift at the end {1000 * r['drift_end']:.2f} mm), park brake "
         f"applied={bool(r['park_applied_end'])} {r['park_torque_end']:.0f} N m"
     )
-
-
-def test_ecu_silent_on_a_25pct_grade_holds(grade_run: dict[str, Any]) -> None:
-    r = grade_run["silent"]
-    _print("ECU silent", r)
     assert r["span"] >= HOLD_S - 0.02
     assert r["creep"] <= CREEP_LIMIT, r
     assert r["park_applied_end"] == 1.0 and r["park_torque_end"] > 0.0, r
+
+
+def test_ecu_silent_on_a_25pct_grade_holds(grade_run: dict[str, Any]) -> None:
+    _assert_held("ECU silent", grade_run["silent"])
     cmd = grade_run["silent_last_command"]  # the bridge's safe command
     assert (cmd.pump_current_a, cmd.pump_current_b, cmd.motor_current) == (0.0, 0.0, 0.0)
     assert cmd.park_brake_release is False
 
 
 def test_bridge_killed_on_a_25pct_grade_holds(grade_run: dict[str, Any]) -> None:
-    r = grade_run["killed"]
-    _print("bridge killed", r)
-    assert r["span"] >= HOLD_S - 0.02
-    assert r["creep"] <= CREEP_LIMIT, r
-    assert r["park_applied_end"] == 1.0 and r["park_torque_end"] > 0.0, r
+    _assert_held("bridge killed", grade_run["killed"])
 
 
 def test_emergency_stop_over_can_applies_the_maximum_brake(grade_run: dict[str, Any]) -> None:

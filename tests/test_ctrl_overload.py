@@ -96,24 +96,13 @@ def test_controller_counts_lost_operator_inputs(
             d = probe.last_diag("HST controller")
             raise AssertionError(f"sent {sent}, diagnostics {d}") from None
         d = probe.last_diag("HST controller")
-        warned = [
-            diag
-            for arr in probe.diags
-            for diag in [_values(arr, "HST controller")]
-            if diag and "messages lost" in diag["_message"]
-        ]
+        warned = probe.diags_saying("HST controller", "messages lost")
     lost = int(d["operator_input_lost"])
     print(f"controller: flood {FLOOD} at {rate:.0f}/s, received {sent - lost}, lost {lost}")
     assert lost > 0
     assert warned and warned[-1]["_level"] == "1"
     assert f"operator_input {lost}" in warned[-1]["_message"]
     assert int(d["machine_state_lost"]) == 0
-
-
-def _values(arr: Any, part: str) -> dict[str, str]:
-    from helpers.ros_probe import diag_values
-
-    return diag_values(arr, part)
 
 
 def test_driver_counts_lost_states_and_reports_diagnostics(
@@ -145,12 +134,7 @@ def test_driver_counts_lost_states_and_reports_diagnostics(
                 f"sent {sent}, diagnostics {probe.last_diag('scenario driver')}"
             ) from None
         d = probe.last_diag("scenario driver")
-        warned = [
-            v
-            for arr in probe.diags
-            for v in [_values(arr, "scenario driver")]
-            if v and "messages lost" in v["_message"]
-        ]
+        warned = probe.diags_saying("scenario driver", "messages lost")
     lost = int(d["machine_state_lost"])
     print(f"driver: flood {FLOOD} at {rate:.0f}/s, received {sent - lost}, lost {lost}")
     assert d["states"] == "1"

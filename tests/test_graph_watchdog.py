@@ -26,12 +26,7 @@ def test_killed_controller_pump_neutral_machine_at_rest(
     spawn_node(procs, workspace, "mwm_plant", "plant_node", ns, {"command_timeout_s": TIMEOUT})
     ctl = spawn_node(procs, workspace, "mwm_hst_controller", "controller_node", ns)
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
-        op = OperatorInput(direction=1, accelerator_pedal=0.8)
-
-        def drive() -> None:
-            op.header.stamp = probe.node.get_clock().now().to_msg()
-            probe.pub_op.publish(op)
-
+        drive = probe.operator_sender(OperatorInput(direction=1, accelerator_pedal=0.8))
         probe.wait_for(
             lambda: probe.states and probe.commands and probe.states[-1].velocity > 1.0,
             timeout=60,
@@ -68,12 +63,7 @@ def test_silent_cab_neutral_and_hold(
         procs, workspace, "mwm_hst_controller", "controller_node", ns, {"operator_timeout_s": 0.5}
     )
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns=ns) as probe:
-        op = OperatorInput(direction=1, accelerator_pedal=0.8)
-
-        def drive() -> None:
-            op.header.stamp = probe.node.get_clock().now().to_msg()
-            probe.pub_op.publish(op)
-
+        drive = probe.operator_sender(OperatorInput(direction=1, accelerator_pedal=0.8))
         probe.wait_for(
             lambda: probe.states and probe.states[-1].velocity > 1.0, timeout=60, action=drive
         )

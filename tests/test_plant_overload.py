@@ -11,7 +11,7 @@ import time
 import pytest
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
-from helpers.ros_probe import RosProbe, diag_values
+from helpers.ros_probe import RosProbe
 from helpers.workspace import Workspace
 
 pytestmark = [pytest.mark.ros_graph, pytest.mark.timeout(180)]
@@ -49,12 +49,7 @@ def test_flood_of_commands_is_counted_and_warned(
 
         probe.wait_for(counted, timeout=30)
         d = probe.last_diag()
-        warned = [
-            v
-            for arr in probe.diags
-            for v in [diag_values(arr, "plant")]
-            if v and "messages lost before the callbacks" in v["_message"]
-        ]
+        warned = probe.diags_saying("plant", "messages lost before the callbacks")
     lost = int(d["actuator_command.lost"])
     print(f"plant: flood {FLOOD} at {rate:.0f}/s, received {sent - lost}, lost {lost}")
     assert lost > 0

@@ -97,6 +97,15 @@ class RosProbe:
     def publish_command(self, **fields: Any) -> None:
         self.pub_cmd.publish(self.command(**fields))
 
+    def operator_sender(self, op: OperatorInput) -> Callable[[], None]:
+        """A function that publishes ``op`` stamped now (an ``action`` of `wait_for`)."""
+
+        def send() -> None:
+            op.header.stamp = self.node.get_clock().now().to_msg()
+            self.pub_op.publish(op)
+
+        return send
+
     def set_params(self, node: str, values: dict[str, Any], timeout: float = 10.0) -> list[Any]:
         """ros2 param set for node (relative to the probe's namespace); returns the results."""
         from rcl_interfaces.srv import SetParameters
@@ -113,6 +122,12 @@ class RosProbe:
         if res is None:
             raise TimeoutError("no answer from set_parameters")
         return list(res.results)
+
+    def diags_saying(self, name_part: str, text: str) -> list[dict[str, str]]:
+        """Every report so far (oldest first) of the status named ``name_part`` whose message
+        contains ``text``."""
+        found = (diag_values(arr, name_part) for arr in self.diags)
+        return [d for d in found if d and text in d["_message"]]
 
     def last_diag(self, name_part: str = "plant") -> dict[str, str]:
         for arr in reversed(self.diags):
