@@ -99,16 +99,10 @@ class ManagedProcess:
         self.name = name or Path(self.args[0]).name
         self._lines: list[str] = []
         self._cond = threading.Condition()
-        self.popen = subprocess.Popen(
-            self.args,
-            env=None if env is None else dict(env),
-            cwd=cwd,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            bufsize=1,
-            start_new_session=True,
+        from mwm_bringup.run import start_process  # the sourced workspace's (mwm-graph's)
+
+        self.popen = start_process(
+            self.args, env=None if env is None else dict(env), cwd=None if cwd is None else str(cwd)
         )
         self._reader = threading.Thread(target=self._read, name=f"out-{self.name}", daemon=True)
         self._reader.start()

@@ -40,6 +40,24 @@ def executable(package: str, name: str) -> str:
     return str(path)
 
 
+def start_process(
+    args: list[str], env: dict[str, str] | None = None, cwd: str | None = None
+) -> subprocess.Popen[str]:
+    """A child in a session of its own (its process group is stopped as a whole), without stdin,
+    its stdout and stderr merged into one line-buffered text pipe."""
+    return subprocess.Popen(
+        args,
+        env=env,
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        bufsize=1,
+        start_new_session=True,
+    )
+
+
 class Proc:
     def __init__(self, spec: NodeSpec, namespace: str, log_dir: Path | None) -> None:
         self.spec = spec
@@ -48,15 +66,7 @@ class Proc:
         if log_dir is not None:
             log_dir.mkdir(parents=True, exist_ok=True)
             self.log = open(log_dir / f"{spec.name}.log", "w")
-        self.popen = subprocess.Popen(
-            args,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            bufsize=1,
-            start_new_session=True,
-        )
+        self.popen = start_process(args)
         self.ready = threading.Event()
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._pump, daemon=True)
