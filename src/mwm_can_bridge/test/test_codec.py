@@ -19,12 +19,6 @@ from mwm_can_bridge.j1939.codec import (
 )
 from mwm_can_bridge.j1939.ids import pack_id, pgn_of, unpack_id
 
-
-@pytest.fixture(scope="module")
-def codec() -> J1939Codec:
-    return J1939Codec(find_default_dbc())
-
-
 # --- identifiers (J1939-21: priority << 26 | PGN << 8 | SA; PDU1: PS = destination) -----------
 
 

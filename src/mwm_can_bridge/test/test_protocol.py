@@ -9,7 +9,6 @@ import time
 import can
 import pytest
 
-from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.address_claim import (
     CLAIM_WAIT_S,
     AddressClaimer,
@@ -21,12 +20,6 @@ from mwm_can_bridge.j1939.codec import ERROR, NA, J1939Codec, Value
 from mwm_can_bridge.j1939.ids import unpack_id
 from mwm_can_bridge.j1939.mapping import Command, OperatorState, PlantState
 from mwm_can_bridge.j1939.scheduler import TxScheduler
-
-
-@pytest.fixture(scope="module")
-def codec() -> J1939Codec:
-    return J1939Codec(find_default_dbc())
-
 
 # --- NAME ------------------------------------------------------------------------------------
 
