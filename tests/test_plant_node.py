@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 
 import pytest
+from helpers.lockstep import StampedAnswers
 from helpers.nodes import spawn_node
 from helpers.procs import ProcessGroup
 from helpers.ros_probe import RosProbe, diag_values
@@ -99,8 +100,12 @@ def test_two_machines_side_by_side_and_reset(
             both()
         assert p1.states[-1].velocity > 0.5
         assert p2.states[-1].velocity == 0.0 and p2.states[-1].position == 0.0
-        cli = p1.node.create_client(Trigger, "reset")
+        cli = p1.node.create_client(Trigger, "plant_node/reset")
         assert cli.wait_for_service(timeout_sec=10)
+        # node-private (~/reset): /m1/plant_node/reset, not /reset or /m1/reset
+        services = {name for name, _ in p1.node.get_service_names_and_types()}
+        assert {"/m1/plant_node/reset", "/m2/plant_node/reset"} <= services
+        assert not {"/reset", "/m1/reset", "/m2/reset"} & services
         fut = cli.call_async(Trigger.Request())
         p1.executor.spin_until_future_complete(fut, timeout_sec=10)
         assert fut.result() is not None and fut.result().success
@@ -150,20 +155,9 @@ def test_lockstep_equals_offline_library(
             park_brake_release=k < 350,  # applied for the last 0.5 s: live == offline still
         )
 
-    answered: dict[int, object] = {}
-    seen: list = []
-
-    def on_state() -> None:
-        for s in probe.states[len(seen) :]:
-            seen.append(s)
-            key = s.header.stamp.sec * 10**9 + s.header.stamp.nanosec
-            if key not in answered:  # a repeated state (retry) gets the same answer again
-                cmd = probe.command(**schedule(round(key / 1e7)))
-                cmd.header.stamp = s.header.stamp
-                answered[key] = cmd
-            probe.pub_cmd.publish(answered[key])
-
-    probe.wait_for(lambda: len(answered) >= 400, timeout=120, action=on_state, every=0.001)
+    # a repeated state (retry) gets the same answer again
+    answer = StampedAnswers(probe, lambda k: probe.command(**schedule(k)), probe.pub_cmd.publish)
+    probe.wait_for(lambda: len(answer.sent) >= 400, timeout=120, action=answer, every=0.001)
     by_t = {}
     for s in probe.states:
         by_t.setdefault(round(s.sim_time * 100), s)

@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
+from mwm_common import messages
 from mwm_common.schema import Param, Schema
 
 NODE_NAME = "recorder_node"
 
 TOPICS: dict[str, str] = {
-    "machine_state": "mwm_interfaces/msg/MachineState",
-    "actuator_command": "mwm_interfaces/msg/ActuatorCommand",
-    "operator_input": "mwm_interfaces/msg/OperatorInput",
-    "work_environment": "mwm_interfaces/msg/WorkEnvironment",
-    "controller_status": "mwm_interfaces/msg/ControllerStatus",
+    "machine_state": messages.MachineState.ros_type(),
+    "actuator_command": messages.ActuatorCommand.ros_type(),
+    "operator_input": messages.OperatorInput.ros_type(),
+    "work_environment": messages.WorkEnvironment.ros_type(),
+    "controller_status": messages.ControllerStatus.ros_type(),
     "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/clock": "rosgraph_msgs/msg/Clock",
 }

@@ -5,7 +5,9 @@
               [--controller node|can] [--duration S] [--analyze]
 
 The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.launch.py``
-(see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With a scenario
+(see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With
+``--namespace /m2`` every node's /clock is remapped to /m2/clock: lockstep machines in two
+namespaces of one domain keep their own clocks. With a scenario
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
 (SIGINT, then SIGTERM, then SIGKILL) and, with ``--analyze``, prints the analysis of the
 recording. Without a scenario it runs until Ctrl-C or ``--duration``.
@@ -40,6 +42,24 @@ def executable(package: str, name: str) -> str:
     return str(path)
 
 
+def start_process(
+    args: list[str], env: dict[str, str] | None = None, cwd: str | None = None
+) -> subprocess.Popen[str]:
+    """A child in a session of its own (its process group is stopped as a whole), without stdin,
+    its stdout and stderr merged into one line-buffered text pipe."""
+    return subprocess.Popen(
+        args,
+        env=env,
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        bufsize=1,
+        start_new_session=True,
+    )
+
+
 class Proc:
     def __init__(self, spec: NodeSpec, namespace: str, log_dir: Path | None) -> None:
         self.spec = spec
@@ -48,15 +68,7 @@ class Proc:
         if log_dir is not None:
             log_dir.mkdir(parents=True, exist_ok=True)
             self.log = open(log_dir / f"{spec.name}.log", "w")
-        self.popen = subprocess.Popen(
-            args,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            bufsize=1,
-            start_new_session=True,
-        )
+        self.popen = start_process(args)
         self.ready = threading.Event()
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._pump, daemon=True)
@@ -175,7 +187,9 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="wall-clock real time instead of the deterministic lockstep",
     )
-    ap.add_argument("--namespace", default="")
+    ap.add_argument(
+        "--namespace", default="", help="namespace of the machine's nodes and of its clock"
+    )
     ap.add_argument("--controller", default="node", choices=["node", "can"])
     ap.add_argument("--plant-params", default="")
     ap.add_argument("--controller-params", default="")

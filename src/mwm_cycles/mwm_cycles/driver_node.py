@@ -20,8 +20,8 @@ messages go out at ``rate_hz`` from the latest step.
 At the end of the scenario the node gives the final input (neutral, lever released, brake pedal
 down) for ``final_hold_s`` (machine time), writes the summary, logs it and exits: code 0 when
 the cycle was completed, 1 when it failed (engine stall, time limit) or was aborted, 2 on a bad
-parameter or scenario file (one line on stderr naming the parameter), 130 when interrupted
-before the end.
+parameter or scenario file (one line on stderr naming the parameter); stopped by SIGINT or
+SIGTERM before the end: no summary, one line saying so, exit 0 (as every node).
 
 Aborted runs (one line ``driver_node: run aborted: ...`` on stderr, exit 1, no summary): a
 machine_state older than the last one (machine time went backwards: the plant was restarted or
@@ -44,67 +44,30 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
 from mwm_common.counters import SequenceGaps
+from mwm_common.diagnostics import ERROR, WARN, Status, topic_counts
 from mwm_common.errors import UserError
+from mwm_common.lockstep import Responder, ns_of, ns_to_seconds
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_diagnostics import publish_diagnostics
+from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import declare
 from mwm_cycles.cycles.metrics import json_safe, summarize
-from mwm_cycles.cycles.operator import (
-    DriverStep,
-    EnvironmentData,
-    OperatorInputData,
-    ScenarioDriver,
-)
-from mwm_cycles.cycles.runner import Recorder, stamp_seconds
+from mwm_cycles.cycles.operator import DriverStep, ScenarioDriver
+from mwm_cycles.cycles.runner import Recorder
 from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
 from mwm_cycles.driver_params import NODE_NAME, SCHEMA, help_text
 from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
 
 
-def msg_to_dict(msg: Any) -> dict[str, Any]:
-    """A ROS message as a dict of its fields (nested messages as dicts, header dropped)."""
-    out: dict[str, Any] = {}
-    for name in msg.get_fields_and_field_types():
-        if name == "header":
-            continue
-        v = getattr(msg, name)
-        out[name] = msg_to_dict(v) if hasattr(v, "get_fields_and_field_types") else v
-    return out
-
-
 def state_from_msg(msg: MachineState) -> dict[str, Any]:
     """MachineState -> the dict ``Plant.state()`` gives (same names, Python types)."""
-    st = msg_to_dict(msg)
-    for k in ("gear", "gear_target"):
-        st[k] = int(st[k])
-    return st
-
-
-def fill_operator(msg: OperatorInput, op: OperatorInputData) -> OperatorInput:
-    msg.drive_mode = int(op.drive_mode)
-    msg.work_mode = bool(op.work_mode)
-    msg.direction = int(op.direction)
-    msg.accelerator_pedal = float(op.accelerator_pedal)
-    msg.joystick = float(op.joystick)
-    msg.brake_pedal = float(op.brake_pedal)
-    msg.gear_up = bool(op.gear_up)
-    msg.gear_down = bool(op.gear_down)
-    msg.diff_lock = bool(op.diff_lock)
-    return msg
-
-
-def fill_environment(msg: WorkEnvironment, env: EnvironmentData) -> WorkEnvironment:
-    msg.slope = float(env.slope)
-    msg.surface = str(env.surface)
-    msg.rolling_resistance = float(env.rolling_resistance)
-    msg.loading_force = float(env.loading_force)
-    msg.payload_mass = float(env.payload_mass)
-    return msg
+    return msg_to_dict(msg, stamp=False, nested=True)
 
 
 def load_driver_scenario(name: str, drive_mode: str, scenario_set: str) -> Scenario:
@@ -156,7 +119,11 @@ class DriverNode(Node):
         self.finished = False
         self.exit_code = 0
         self.states = 0
-        self.repeats = 0  # states with the stamp of the last one (the plant asked again)
+        # one step per machine time; a state with the stamp of the last one (the plant asked
+        # again) gets the same answer; machine time going backwards aborts the run
+        self.responder: Responder[DriverStep] = Responder(
+            ("state",), self._step, on_backwards=self._time_went_backwards
+        )
         self.abort_reason = ""
         self.gaps = SequenceGaps()
         self._last_progress = time.monotonic()  # wall time of the last new machine time
@@ -186,26 +153,31 @@ class DriverNode(Node):
 
     # -- states ---------------------------------------------------------------------------------
 
+    @property
+    def repeats(self) -> int:
+        """States with the stamp of the last one (the plant asked again)."""
+        return self.responder.repeats
+
     def _on_state(self, msg: MachineState) -> None:
         if self.finished:
             return
-        if self.lockstep:
-            key = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-            t = stamp_seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        else:
-            t = float(msg.sim_time)
-            key = round(t * 1e9)
-        if key == self.last_key:
-            self.repeats += 1
-            if self.lockstep:
-                self._publish(msg.header.stamp)  # the plant asks again: same answer
-            return
-        if self.last_key is not None and key < self.last_key:
-            self.abort(
-                f"machine time went backwards from {self.last_key * 1e-9:.3f} s to "
-                f"{key * 1e-9:.3f} s (plant restarted or reset); the cycle cannot continue"
-            )
-            return
+        # lockstep: the stamp is the machine time; real time: the state's own sim_time
+        key = ns_of(msg.header.stamp) if self.lockstep else round(float(msg.sim_time) * 1e9)
+        step = self.responder.offer("state", key, msg)
+        if step is not None and self.lockstep:
+            self._publish(msg.header.stamp)  # a new state, or the plant asks again
+
+    def _time_went_backwards(self, last: int, key: int) -> bool:
+        self.abort(
+            f"machine time went backwards from {ns_to_seconds(last):.3f} s to "
+            f"{ns_to_seconds(key):.3f} s (plant restarted or reset); the cycle cannot continue"
+        )
+        return False
+
+    def _step(self, key: int, inputs: dict[str, Any]) -> DriverStep:
+        """The driver's step on the state of a new machine time."""
+        msg: MachineState = inputs["state"]
+        t = ns_to_seconds(key) if self.lockstep else float(msg.sim_time)
         self.last_key = key
         self._last_progress = time.monotonic()
         self.states += 1
@@ -230,16 +202,15 @@ class DriverNode(Node):
                 self._finish()
         self.last = st
         self.last_stamp = msg.header.stamp
-        if self.lockstep:
-            self._publish(msg.header.stamp)
+        return self.step
 
     def _publish(self, stamp: Any) -> None:
         if self.step is None:
             return
-        env = fill_environment(self.msg_env, self.step.env)
+        env = to_msg(self.step.env, self.msg_env)
         env.header.stamp = stamp
         self.pub_env.publish(env)
-        op = fill_operator(self.msg_op, self.step.op)
+        op = to_msg(self.step.op, self.msg_op)
         op.header.stamp = stamp
         self.pub_op.publish(op)
 
@@ -273,36 +244,27 @@ class DriverNode(Node):
         if self.gaps.lost > self._lost_reported:
             self._lost_reported = self.gaps.lost
             self._loss_warn_until = wall + 1.0
-        diag = DiagnosticStatus()
-        diag.name = f"{self.get_fully_qualified_name()}: scenario driver"
-        diag.hardware_id = "mwm_cycles"
+        diag = Status(
+            f"{self.get_fully_qualified_name()}: scenario driver", hardware_id="mwm_cycles"
+        )
         if self.abort_reason:
-            diag.level = DiagnosticStatus.ERROR
-            diag.message = "run aborted: " + self.abort_reason
+            diag.level, diag.message = ERROR, "run aborted: " + self.abort_reason
         elif wall < self._loss_warn_until:
-            diag.level = DiagnosticStatus.WARN
+            diag.level = WARN
             diag.message = (
                 f"messages lost before the callback (overload): machine_state {self.gaps.lost}"
             )
-        else:
-            diag.level = DiagnosticStatus.OK
-            diag.message = "ok"
-        values = {
+        diag.values = {
             "scenario": self.scenario.name,
             "drive_mode": self.scenario.drive_mode,
             "status": self.driver.status,
             "machine_time_s": "" if self.last_key is None else f"{self.last_key * 1e-9:.3f}",
             "states": str(self.states),
             "repeated_states": str(self.repeats),
-            "machine_state_received": str(self.gaps.received),
-            "machine_state_lost": str(self.gaps.lost),
+            **topic_counts({"machine_state": self.gaps}, sep="_"),
             "finished": str(self.finished),
         }
-        diag.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [diag]
-        self.pub_diag.publish(arr)
+        publish_diagnostics(self, self.pub_diag, [diag])
 
     # -- the end --------------------------------------------------------------------------------
 
@@ -356,7 +318,8 @@ class DriverNode(Node):
 
 
 def spin(node: Node) -> None:
-    """Spin until the run is over; ``SystemExit`` with the run's exit code (130: interrupted)."""
+    """Spin until the run is over; ``SystemExit`` with the run's exit code. Stopped by a signal
+    before the end: returns (exit 0, no summary)."""
     assert isinstance(node, DriverNode)
     next_diag = time.monotonic()
     try:
@@ -369,7 +332,8 @@ def spin(node: Node) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     if not node.finished:
-        raise SystemExit(130)
+        print(f"{NODE_NAME}: stopped before the end of the run: no summary", file=sys.stderr)
+        return
     node.publish_diagnostics()
     # let the last messages go out before the node goes away
     end = time.monotonic() + 0.2

@@ -21,18 +21,18 @@ MachineState field (the energy balance flattened as ``energy_*``), the operator 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from mwm_common.lockstep import TICK_S, tick_time
 from mwm_common.schema import find_section, flatten, parse_yaml
 from mwm_hst_controller.control import (
     ControllerParams,
     HstController,
-    OperatorCommand,
     PlantFeedback,
     validate_operator,
 )
@@ -48,21 +48,7 @@ from .metrics import summarize
 from .operator import ScenarioDriver, StopRecord
 from .scenario import Scenario
 
-DT = 0.01  # controller / operator period [s] (100 Hz)
-
-
-def tick_time(k: int, dt: float = DT) -> float:
-    """Machine time of tick k [s] as the lockstep graph sees it: the plant stamps tick k with
-    the integer nanoseconds ``round(k * dt * 1e9)``, the controller and the driver node turn a
-    stamp into ``ns * 1e-9``. The offline runner passes these very floats to the controller and
-    the driver, so that a lockstep run through the graph is the same run bit for bit."""
-    return stamp_seconds(0, round(k * dt * 1e9))
-
-
-def stamp_seconds(sec: int, nanosec: int) -> float:
-    """A ROS time stamp in seconds: integer nanoseconds times 1e-9 (as controller_node does)."""
-    return (int(sec) * 1_000_000_000 + int(nanosec)) * 1e-9
-
+DT = TICK_S  # controller / operator period [s] (100 Hz): the lockstep tick
 
 ProgressFn = Callable[[float, float], None]
 """``progress(t, time_limit)`` called about once per simulated second."""
@@ -228,10 +214,10 @@ class Recorder:
 
     def add(self, st: Mapping[str, Any], step: Any, out: Any) -> None:
         energy = st["energy"]
-        op = vars(step.op)
-        env = vars(step.env)
+        op = step.op.as_dict(stamp=False)
+        env = step.env.as_dict(stamp=False)
         cmd = out.command_kwargs() if out is not None else {}
-        status = vars(out.status) if out is not None else {}
+        status = out.status.as_dict(stamp=False) if out is not None else {}
         if not self.rows:
             self.keys = (
                 ["t"]
@@ -289,7 +275,7 @@ def run_scenario(
     out = None
     next_report = 1.0
     while True:
-        t = tick_time(k)
+        t = tick_time(k, DT)  # what a lockstep node computes from the stamp of tick k
         st = plant.state()
         if first is None:
             first = st
@@ -299,10 +285,9 @@ def run_scenario(
             if record:
                 rec.add(st, step, out)
             break
-        plant.set_environment(**step.env.as_dict())
-        op = OperatorCommand(**step.op.as_dict())
-        validate_operator(op)
-        out = controller.update(t, op, PlantFeedback.from_state(st))
+        plant.set_environment(**step.env.as_dict(stamp=False))
+        validate_operator(step.op)
+        out = controller.update(t, step.op, PlantFeedback.from_state(st))
         plant.set_command(**out.command_kwargs())
         if record:
             rec.add(st, step, out)
@@ -319,10 +304,3 @@ def run_scenario(
     return RunResult(
         scenario, scenario.drive_mode, driver.status, columns, driver.stops, summary, wall, cfg
     )
-
-
-def run_many(
-    jobs: Sequence[tuple[Scenario, str | None, MachineConfig | None]],
-) -> list[RunResult]:
-    """Run several jobs one after the other (see study.py for parallel runs)."""
-    return [run_scenario(s, m, c) for s, m, c in jobs]
