@@ -98,3 +98,20 @@ def test_to_msg_and_from_msg_are_inverse(type_name: str) -> None:
     assert type(back) is type(msg)
     assert to_plain(back) == to_plain(msg)
     assert from_msg(back) == data
+
+
+def test_plant_state_is_the_machine_state_message() -> None:
+    """Plant.state() (the offline runner's time series) has exactly MachineState's fields, in
+    the message's order and of its types, so that the offline and the recorded (mwm-analyze)
+    time series have the same columns."""
+    from mwm_common.messages import EnergyBalance, MachineState
+    from mwm_plant.physics import Plant
+
+    st = Plant().state()
+    data = MachineState.from_dict(st)
+    assert data.as_dict(stamp=False, nested=True) == st
+    assert list(st) == list(MachineState.field_names(stamp=False))
+    assert list(st["energy"]) == list(EnergyBalance.field_names())
+    assert [type(v).__name__ for k, v in st.items() if k != "energy"] == [
+        type(getattr(data, k)).__name__ for k in st if k != "energy"
+    ]
