@@ -6,9 +6,10 @@ Subscribes ``operator_input`` (mwm_interfaces/OperatorInput, reliable) and ``mac
 (ControllerStatus) and ``diagnostics`` (diagnostic_msgs/DiagnosticArray) at ``status_rate_hz``.
 All names are relative: ``--ros-args -r __ns:=/machine2`` moves everything.
 
-Parameters: every control characteristic is declared as a ROS parameter with its dotted name
-(``normal.n_ps_rpm``, ``brake.hold_torque``, ...).  Their defaults come from the YAML file named
-by the read-only parameter ``params_file`` (default: the installed
+Parameters: every parameter of ``control.params.SCHEMA`` is declared with its dotted name
+(``normal.n_ps_rpm``, ``brake.hold_torque``, ...), its range, unit and read-only flag
+(``ros2 param describe``; ``--help`` lists them).  Their defaults come from the YAML file named
+by the read-only parameter ``params_file`` ('' = the installed
 ``share/mwm_hst_controller/config/controller.yaml``); values given on the command line or with
 ``--ros-args --params-file FILE`` override them (the ROS mechanism).  Changes at run time
 (``ros2 param set``) are validated as a whole parameter set and rejected with the reason when
@@ -46,13 +47,15 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data
 
 from mwm_common.counters import SequenceGaps
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.ros_params import changed_values, declare
+from mwm_common.schema import ParameterError
 from mwm_hst_controller.control import (
     ControllerOutput,
     HstController,
@@ -61,15 +64,17 @@ from mwm_hst_controller.control import (
     validate_operator,
 )
 from mwm_hst_controller.control.params import (
+    FILE_SCHEMA,
+    LAUNCH_SCHEMA,
     ControllerParams,
     NodeParams,
     default_params_path,
-    load_params_file,
+    help_text,
     node_params_from_flat,
-    node_params_to_flat,
-    param_docs,
     params_from_flat,
-    params_to_flat,
+    read_params_file,
+    read_section,
+    split_flat,
 )
 from mwm_interfaces.msg import ActuatorCommand, ControllerStatus, MachineState, OperatorInput
 
@@ -112,59 +117,24 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        docs = param_docs()
 
-        # 1. the parameter file that gives the defaults
-        self.declare_parameter(
-            "params_file",
-            str(default_params_path()),
-            ParameterDescriptor(
-                description="YAML (ros__parameters layout) giving the defaults of all parameters",
-                read_only=True,
-            ),
-        )
-        path = str(self.get_parameter("params_file").value)
-        base, base_node = self._load_file(path)
-        self.declare_parameter(
-            "lockstep",
-            False,
-            ParameterDescriptor(
-                description="deterministic lockstep with plant_node (sim time): "
-                "compute once per machine_state, stamp the command like it",
-                read_only=True,
-            ),
-        )
-        self.declare_parameter(
-            "lockstep_wait_operator",
-            True,
-            ParameterDescriptor(
-                description="lockstep: also wait for operator_input stamped like "
-                "the state (a scenario driver runs)",
-                read_only=True,
-            ),
-        )
-        self.lockstep = bool(self.get_parameter("lockstep").value)
-        self.lockstep_wait_operator = bool(self.get_parameter("lockstep_wait_operator").value)
+        # 1. the read-only launch parameters, among them the file that gives the defaults
+        launch = declare(self, LAUNCH_SCHEMA)
+        path = str(launch["params_file"]) or str(default_params_path())
+        self.lockstep = bool(launch["lockstep"])
+        self.lockstep_wait_operator = bool(launch["lockstep_wait_operator"])
         self._ls_states: dict[int, MachineState] = {}
         self._ls_ops: dict[int, OperatorCommand] = {}
         self._ls_done: dict[int, ActuatorCommand] = {}
 
-        # 2. declare everything; command-line / --params-file overrides win over the file
-        # dynamic typing: an integer (1600) is accepted for a float parameter; the values are
-        # type- and range-checked by the parameter set itself
-        declared = {**node_params_to_flat(base_node), **params_to_flat(base)}
-        for key, value in declared.items():
-            desc = ParameterDescriptor(description=docs[key], dynamic_typing=True)
-            self.declare_parameter(key, value, desc)
-        self._keep_float_types(declared)
-        self._control_flat: dict[str, Any] = {
-            k: self.get_parameter(k).value for k in params_to_flat(base)
-        }
-        self._node_flat: dict[str, Any] = {
-            k: self.get_parameter(k).value for k in node_params_to_flat(base_node)
-        }
-        params = params_from_flat(self._control_flat)  # ValueError -> run_node: one line, exit 2
-        self.node_params = node_params_from_flat(self._node_flat)
+        # 2. declare everything (ranges, units in the descriptors); command-line and
+        # --params-file overrides win over the file; an integer for a double stays a double
+        values = declare(self, FILE_SCHEMA.with_defaults(self._load_file(path)))
+        control, node = split_flat(values)
+        params = params_from_flat(control)  # orderings: ParameterError -> one line, exit 2
+        self.node_params = node_params_from_flat(node)
+        self._control_flat: dict[str, Any] = control
+        self._node_flat: dict[str, Any] = node
         self._pending: tuple[ControllerParams, NodeParams] | None = None
         self._pending_flat: tuple[dict[str, Any], dict[str, Any]] = ({}, {})
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -240,39 +210,27 @@ class ControllerNode(Node):
 
     # -- parameters ----------------------------------------------------------------------------
 
-    def _load_file(self, path: str) -> tuple[ControllerParams, NodeParams]:
-        last: ValueError | None = None
-        for name in dict.fromkeys([self.get_name(), NODE_NAME]):
-            try:
-                return load_params_file(path, name, allow_missing=True)
-            except ValueError as e:
-                if "section" not in str(e):
-                    raise ValueError(f"params_file {path}: {e}") from e
-                last = e
-        raise ValueError(f"params_file {path}: {last}")
-
-    def _keep_float_types(self, declared: dict[str, Any]) -> None:
-        """An integer given for a float parameter (``-p rate_hz:=100``) is accepted (dynamic
-        typing) and stored back as a float, so the parameter keeps its declared type."""
-        fix = [
-            Parameter(k, Parameter.Type.DOUBLE, float(v))
-            for k, d in declared.items()
-            if isinstance(d, float)
-            and isinstance(v := self.get_parameter(k).value, int)
-            and not isinstance(v, bool)
-        ]
-        if fix:
-            self.set_parameters(fix)
+    def _load_file(self, path: str) -> dict[str, Any]:
+        """The dotted values of the node's section of ``path`` (this node's name, else
+        controller_node), checked; ParameterError naming params_file and the file."""
+        try:
+            flat = read_section(read_params_file(path), (self.get_name(), NODE_NAME), path)
+            control, node = split_flat(flat)
+            params_from_flat(control, allow_missing=True)
+            node_params_from_flat(node)
+        except ParameterError as e:
+            text = str(e)
+            raise ParameterError(
+                f"params_file: {text}" if text.startswith(path) else f"params_file {path}: {text}"
+            ) from None
+        return {**control, **node}
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
         control = dict(self._control_flat)
         node = dict(self._node_flat)
-        for p in changes:
-            if p.name in control:
-                control[p.name] = p.value
-            elif p.name in node:
-                node[p.name] = p.value
         try:
+            for key, value in changed_values(changes, FILE_SCHEMA).items():
+                (node if key in node else control)[key] = value
             new = params_from_flat(control)
             new_node = node_params_from_flat(node)
         except ValueError as e:
@@ -546,7 +504,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``controller_node``: a bad parameter is one line on stderr, exit code 2."""
-    return run_node(NODE_NAME, ControllerNode, args)
+    return run_node(NODE_NAME, ControllerNode, args, help_text=help_text)
 
 
 if __name__ == "__main__":

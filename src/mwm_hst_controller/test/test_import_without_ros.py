@@ -7,11 +7,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mwm_common
 import mwm_hst_controller
+import mwm_plant
 
 
 def test_control_imports_without_rclpy() -> None:
-    pkg_root = Path(mwm_hst_controller.__file__).resolve().parents[1]
+    # the control library and the plain-Python packages it builds on (parameter schema, the
+    # plant's machine facts); nothing of ROS
+    roots = [
+        Path(m.__file__).resolve().parents[1] for m in (mwm_hst_controller, mwm_common, mwm_plant)
+    ]
     code = (
         "import sys\n"
         "import mwm_hst_controller.control as c\n"
@@ -22,7 +28,7 @@ def test_control_imports_without_rclpy() -> None:
         "print('OK')\n"
     )
     env = dict(os.environ)
-    env["PYTHONPATH"] = str(pkg_root)
+    env["PYTHONPATH"] = os.pathsep.join(map(str, roots))
     r = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
     )

@@ -169,3 +169,31 @@ def test_yaml_file_is_the_rendered_defaults() -> None:
     from mwm_hst_controller.control.params import render_params_yaml
 
     assert CONFIG.read_text() == render_params_yaml()
+
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_table_is_the_schema() -> None:
+    """The README's parameter table is the schema's (regenerate: python ros2_ws/gen_docs.py
+    --write)."""
+    from mwm_common.schema import extract_block
+    from mwm_hst_controller.control.params import SCHEMA, markdown_table
+
+    table = extract_block(README.read_text(), "controller_node parameters")
+    assert table == markdown_table(), "README table drifted: python ros2_ws/gen_docs.py --write"
+    rows = [ln for ln in table.splitlines() if ln.startswith("| `")]
+    assert len(rows) == len(SCHEMA) == 49
+
+
+def test_every_parameter_has_a_range_and_launch_keys_are_read_only() -> None:
+    from mwm_hst_controller.control.params import SCHEMA
+
+    floats = [p for p in SCHEMA if p.kind == "float"]
+    assert len(floats) == 46 and all(p.lo is not None and p.hi is not None for p in floats)
+    assert {p.key for p in SCHEMA if p.read_only} == {
+        "params_file",
+        "lockstep",
+        "lockstep_wait_operator",
+    }
+    assert SCHEMA["edc.pwm_frequency_hz"].lo == 70.0 and SCHEMA["edc.pwm_frequency_hz"].hi == 200.0

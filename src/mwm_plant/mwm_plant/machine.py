@@ -1,0 +1,126 @@
+"""The machine's facts that the other packages need, derived from the plant's parameter set.
+
+The plant's parameter set (``mwm_plant.physics.params``, ``config/plant.yaml``) is the
+description of the machine. What the controller, the CAN bridge and the cycle metrics must know
+of the machine is read from it here, by key, and nowhere written again:
+
+================================  =====================================  ======================
+fact                              plant key(s)                           used by
+================================  =====================================  ======================
+``idle_speed_rpm``                ``engine.idle_speed_rpm``              controller, bridge,
+                                                                         scenario lever scale
+``max_speed_rpm``                 ``engine.max_speed_rpm``               controller, bridge,
+                                                                         scenario lever scale
+``motor_min_ratio``               ``hst.motor_min_ratio``                controller (D8 map,
+                                                                         regulation lines)
+``reference_torque_nm``           ``engine.max_power_kw``,               bridge (J1939 SPN 544,
+                                  ``engine.max_speed_rpm``,              EEC1 percent torque)
+                                  ``engine.torque_rise``
+``fuel_density_kg_l``             ``engine.fuel_density_kg_l``           cycle metrics
+``bsfc_min_g_kwh``                ``engine.bsfc_min_g_kwh``              cycle metrics
+================================  =====================================  ======================
+
+The reference torque is the peak of the plant's full-load curve, ``(1 + torque_rise) *
+P_max / n_max`` (``physics/engine.py``), rounded to the 1 N m resolution of SPN 544.
+
+:func:`mismatch` is the one wording of a disagreement between a node's value and the plant's,
+naming both keys: ``"controller normal.motor_min_ratio 0.4 is below plant hst.motor_min_ratio
+0.45"``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+from mwm_common.errors import UserError
+
+RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+"""[rad/s] per [1/min]."""
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+"""[1/min] per [rad/s]."""
+
+PLANT_KEYS: dict[str, tuple[str, ...]] = {
+    "idle_speed_rpm": ("engine.idle_speed_rpm",),
+    "max_speed_rpm": ("engine.max_speed_rpm",),
+    "motor_min_ratio": ("hst.motor_min_ratio",),
+    "reference_torque_nm": ("engine.max_power_kw", "engine.max_speed_rpm", "engine.torque_rise"),
+    "fuel_density_kg_l": ("engine.fuel_density_kg_l",),
+    "bsfc_min_g_kwh": ("engine.bsfc_min_g_kwh",),
+}
+"""Fact -> the plant keys it is derived from (the first one names it in messages)."""
+
+
+@dataclass(frozen=True)
+class MachineFacts:
+    """What other packages need to know of the machine (units in the names)."""
+
+    idle_speed_rpm: float
+    max_speed_rpm: float
+    motor_min_ratio: float
+    reference_torque_nm: float
+    fuel_density_kg_l: float
+    bsfc_min_g_kwh: float
+
+    @property
+    def idle_speed_rad_s(self) -> float:
+        return self.idle_speed_rpm * RPM_TO_RAD_S
+
+    @property
+    def max_speed_rad_s(self) -> float:
+        return self.max_speed_rpm * RPM_TO_RAD_S
+
+
+def peak_torque_nm(values: Mapping[str, Any]) -> float:
+    """Peak of the plant's full-load torque curve [N m]: the rated torque P_max / n_max raised
+    by ``engine.torque_rise`` (the parabola of ``physics/engine.py`` peaks there)."""
+    rated = (
+        float(values["engine.max_power_kw"])
+        * 1e3
+        / (float(values["engine.max_speed_rpm"]) * RPM_TO_RAD_S)
+    )
+    return rated * (1.0 + float(values["engine.torque_rise"]))
+
+
+def machine_facts(plant_values: Mapping[str, Any] | None = None) -> MachineFacts:
+    """The facts of the machine whose plant parameters are ``plant_values`` (dotted keys as in
+    ``plant.yaml``; default: the packaged plant parameters)."""
+    if plant_values is None:
+        return default_facts()
+    v = plant_values
+    return MachineFacts(
+        idle_speed_rpm=float(v["engine.idle_speed_rpm"]),
+        max_speed_rpm=float(v["engine.max_speed_rpm"]),
+        motor_min_ratio=float(v["hst.motor_min_ratio"]),
+        reference_torque_nm=float(round(peak_torque_nm(v))),
+        fuel_density_kg_l=float(v["engine.fuel_density_kg_l"]),
+        bsfc_min_g_kwh=float(v["engine.bsfc_min_g_kwh"]),
+    )
+
+
+@lru_cache(maxsize=1)
+def default_facts() -> MachineFacts:
+    """The facts of the packaged plant parameters (``load_params()``)."""
+    from .physics.params import load_params
+
+    return machine_facts(load_params())
+
+
+def plant_key(fact: str) -> str:
+    """The plant key that names ``fact`` in messages (``idle_speed_rpm`` ->
+    ``engine.idle_speed_rpm``)."""
+    return PLANT_KEYS[fact][0]
+
+
+def mismatch(node: str, key: str, value: float, relation: str, fact: str, plant: float) -> str:
+    """One line naming both keys: ``controller engine.n_idl_rpm 900.0 differs from plant
+    engine.idle_speed_rpm 850.0``. ``relation``: 'differs from', 'is below', 'is above'."""
+    return f"{node} {key} {value:g} {relation} plant {plant_key(fact)} {plant:g}"
+
+
+class MachineMismatch(UserError, ValueError):
+    """A node's value contradicts the plant's machine description (message: :func:`mismatch`):
+    a user error (one line, exit code 2)."""
