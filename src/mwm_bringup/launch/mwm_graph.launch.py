@@ -19,6 +19,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from mwm_bringup.graph import GraphConfig, graph_nodes
+from mwm_bringup.machine_check import graph_mismatches
 
 ARGS = {
     "namespace": ("", "namespace of this machine's nodes, e.g. /machine2"),
@@ -48,6 +49,9 @@ def _nodes(context, *_args, **_kwargs):
         record=v["record"],
         summary_file=v["summary_file"],
     )
+    mismatches = graph_mismatches(cfg)
+    if mismatches:  # the plant and the controller describe different machines
+        raise RuntimeError(mismatches[0])
     actions = []
     for spec in graph_nodes(cfg):
         node = Node(

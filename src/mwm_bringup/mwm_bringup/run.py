@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import IO
 
 from .graph import GraphConfig, NodeSpec, graph_nodes
+from .machine_check import graph_mismatches
 
 
 def executable(package: str, name: str) -> str:
@@ -203,6 +204,14 @@ def main(argv: list[str] | None = None) -> int:
         )
     except ValueError as exc:
         print(f"mwm-graph: {exc}", file=sys.stderr)
+        return 2
+    try:
+        mismatches = graph_mismatches(cfg)
+    except ValueError as exc:
+        print(f"mwm-graph: {exc}", file=sys.stderr)
+        return 2
+    if mismatches:  # the plant and the controller describe different machines
+        print(f"mwm-graph: {mismatches[0]}", file=sys.stderr)
         return 2
     if a.record and Path(a.record).exists():
         print(f"mwm-graph: {a.record} exists; choose a new recording folder", file=sys.stderr)

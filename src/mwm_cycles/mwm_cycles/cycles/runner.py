@@ -36,11 +36,11 @@ from mwm_hst_controller.control import (
     validate_operator,
 )
 from mwm_hst_controller.control.params import (
-    flatten,
-    params_from_flat,
+    file_control_values,
+    params_for_machine,
     params_to_flat,
-    split_flat,
 )
+from mwm_plant.machine import machine_facts
 from mwm_plant.physics import Plant, load_params
 from mwm_plant.physics.params import SPECS as PLANT_SPECS
 
@@ -156,12 +156,13 @@ class MachineConfig:
         return MachineConfig(self.param_files, tuple(sorted(merged.items())))
 
     def resolved(self) -> MachineConfig:
-        """The same machine without files: every plant and controller value as an override,
-        so that a worker process (or a Dask worker on another host) needs no parameter files."""
+        """The same machine without files: every plant value and every controller value set
+        (by a file or an override) as an override, so that a worker process (or a Dask worker on
+        another host) needs no parameter files. Controller values not set stay unset: they
+        follow the plant (its idle and maximum speed, its motor's minimum ratio), also when a
+        sweep varies it."""
         values: dict[str, float] = {f"plant.{k}": float(v) for k, v in self.plant_params().items()}
-        values.update(
-            {f"controller.{k}": v for k, v in params_to_flat(self.controller_params()).items()}
-        )
+        values.update({f"controller.{k}": float(v) for k, v in self._controller_set().items()})
         return MachineConfig((), tuple(sorted(values.items())))
 
     def _files(self, kind: str) -> list[str]:
@@ -171,29 +172,19 @@ class MachineConfig:
         plant, _ = split_overrides(dict(self.overrides))
         return load_params(*self._files("plant"), overrides=plant or None)
 
-    def controller_params(self) -> ControllerParams:
+    def _controller_set(self) -> dict[str, Any]:
+        """The controller values set by the files and the overrides (the rest follow the plant)."""
         flat: dict[str, Any] = {}
         for f in self._files("controller"):
-            flat.update(_controller_section(f))
+            flat.update(file_control_values(f))
         _, ctl_over = split_overrides(dict(self.overrides))
         flat.update(ctl_over)
-        return params_from_flat(flat, allow_missing=True)
+        return flat
 
-
-def _controller_section(path: str) -> dict[str, Any]:
-    """The control keys (dotted) of a file's controller_node section, validated."""
-    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    for key, section in doc.items():
-        if str(key).rsplit("/", 1)[-1] == "controller_node":
-            if not isinstance(section, Mapping) or "ros__parameters" not in section:
-                raise ValueError(f"{path}: 'controller_node' needs a 'ros__parameters' mapping")
-            control, _ = split_flat(flatten(section["ros__parameters"]))
-            try:
-                params_from_flat(control, allow_missing=True)
-            except ValueError as exc:
-                raise ValueError(f"{path}: {exc}") from None
-            return control
-    return {}
+    def controller_params(self) -> ControllerParams:
+        """The controller of this machine: values not set follow the plant's machine facts; a
+        value set that contradicts the plant is refused naming both keys (MachineMismatch)."""
+        return params_for_machine(self._controller_set(), machine_facts(self.plant_params()))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -543,6 +543,19 @@ def read_section(text: str, node_names: tuple[str, ...], source: str) -> dict[st
     raise last
 
 
+def file_control_values(path: str | Path, *, check: bool = True) -> dict[str, Any]:
+    """The control keys (dotted) that the ``controller_node`` section of the file ``path`` sets,
+    checked unless not ``check`` (ParameterError naming the file)."""
+    control, _ = split_flat(read_section(read_params_file(path), (NODE_NAME,), str(path)))
+    if not check:
+        return control
+    try:
+        params_from_flat(control, allow_missing=True)
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
+    return control
+
+
 def load_params_yaml(
     text: str,
     node_name: str = NODE_NAME,
