@@ -3,7 +3,8 @@
 ``summarize`` returns a plain JSON-able dict (``mwm-sim run --json`` prints it):
 
 * ``fuel_l`` [l], ``cycle_time_s`` [s] (scenario start to the end of its last segment),
-  ``fuel_at_min_bsfc_l`` (the engine's shaft work at 210 g/kWh: a work-only fuel figure),
+  ``fuel_at_min_bsfc_l`` (the engine's shaft work at the plant's best specific consumption,
+  210 g/kWh: a work-only fuel figure),
   ``distance_m`` [m] (path driven), ``mean_speed_m_s``, ``max_speed_m_s``;
 * ``energy_kj``: each EnergyBalance flow over the run [kJ] (fuel energy, engine work, the
   losses, brake and loading work, the change of kinetic/potential/hydraulic energy);
@@ -20,15 +21,13 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from mwm_plant.machine import RAD_S_TO_RPM, MachineFacts, default_facts
+
 from .operator import StopRecord
 from .scenario import Scenario
 from .thesis import lookup, relative
 
 BAR = 1.0e5
-RPM = 30.0 / math.pi  # rad/s -> 1/min
-# for the comparison with the thesis' fuel figures: shaft work at the best specific consumption
-BSFC_MIN_G_KWH = 210.0  # Table A.1
-FUEL_DENSITY_KG_L = 0.835  # diesel, EN 590 (the plant's default)
 
 
 def _max(xs: Sequence[float]) -> float:
@@ -46,7 +45,11 @@ def summarize(
     last: Mapping[str, Any],
     columns: Mapping[str, Sequence[Any]],
     stops: Sequence[StopRecord],
+    facts: MachineFacts | None = None,
 ) -> dict[str, Any]:
+    """The summary of a run; ``facts``: the machine's (fuel density, best specific consumption
+    for ``fuel_at_min_bsfc_l``; default: the packaged plant's)."""
+    m = facts or default_facts()
     fuel_l = (float(last["fuel_used"]) - float(first["fuel_used"])) * 1000.0
     t_cycle = float(last["sim_time"]) - float(first["sim_time"])
     dist = float(last["distance"]) - float(first["distance"])
@@ -67,7 +70,7 @@ def summarize(
         # what the run would burn if each kWh of engine shaft work cost the map's best
         # 210 g/kWh and idling / friction cost nothing (README: why our fuel is above the thesis')
         "fuel_at_min_bsfc_l": _r(
-            max(energy["engine_work"], 0.0) / 3600.0 * BSFC_MIN_G_KWH / FUEL_DENSITY_KG_L / 1e3
+            max(energy["engine_work"], 0.0) / 3600.0 * m.bsfc_min_g_kwh / m.fuel_density_kg_l / 1e3
         ),
         "energy_kj": energy,
         "stops": [
@@ -120,8 +123,8 @@ def _series_metrics(scenario: Scenario, c: Mapping[str, Sequence[Any]]) -> dict[
     brake_time = sum(dt for b in c["op_brake_pedal"] if b > 0.3)
     return {
         "max_speed_m_s": _r(_max(speeds), 4),
-        "max_engine_speed_rpm": _r(_max(engine) * RPM, 1),
-        "min_engine_speed_rpm": _r(min(engine) * RPM if n else 0.0, 1),
+        "max_engine_speed_rpm": _r(_max(engine) * RAD_S_TO_RPM, 1),
+        "min_engine_speed_rpm": _r(min(engine) * RAD_S_TO_RPM if n else 0.0, 1),
         "time_in_gear_s": {k: _r(v, 2) for k, v in tig.items()},
         "gear_shifts": shifts,
         "max_pressure_bar": _r(pmax / BAR, 2),

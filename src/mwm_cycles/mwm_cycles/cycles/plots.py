@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-RPM = 30.0 / math.pi
+from mwm_plant.machine import RAD_S_TO_RPM
 
 
 def _panels(c: Mapping[str, Sequence[Any]]) -> list[tuple[str, list[tuple[str, list[float]]]]]:
@@ -31,8 +31,8 @@ def _panels(c: Mapping[str, Sequence[Any]]) -> list[tuple[str, list[tuple[str, l
         (
             "engine [1/min]",
             [
-                ("n_CE", [v * RPM for v in c["engine_speed"]]),
-                ("n_DE", [v * RPM for v in c["engine_speed_demand"]]),
+                ("n_CE", [v * RAD_S_TO_RPM for v in c["engine_speed"]]),
+                ("n_DE", [v * RAD_S_TO_RPM for v in c["engine_speed_demand"]]),
             ],
         ),
         (

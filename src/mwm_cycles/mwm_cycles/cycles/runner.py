@@ -181,10 +181,12 @@ class MachineConfig:
         flat.update(ctl_over)
         return flat
 
-    def controller_params(self) -> ControllerParams:
+    def controller_params(self, plant: Mapping[str, float] | None = None) -> ControllerParams:
         """The controller of this machine: values not set follow the plant's machine facts; a
-        value set that contradicts the plant is refused naming both keys (MachineMismatch)."""
-        return params_for_machine(self._controller_set(), machine_facts(self.plant_params()))
+        value set that contradicts the plant is refused naming both keys (MachineMismatch).
+        ``plant``: this config's plant values when already loaded."""
+        values = self.plant_params() if plant is None else plant
+        return params_for_machine(self._controller_set(), machine_facts(values))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -275,8 +277,9 @@ def run_scenario(
     t_wall = time.perf_counter()
     scenario = scenario.with_drive_mode(drive_mode)
     cfg = config or MachineConfig()
-    plant = Plant(cfg.plant_params())
-    controller = HstController(cfg.controller_params())
+    plant_values = cfg.plant_params()
+    plant = Plant(plant_values)
+    controller = HstController(cfg.controller_params(plant_values))
     driver = ScenarioDriver(scenario, dt=DT)
     rec = Recorder()
     first: dict[str, Any] | None = None
@@ -309,7 +312,8 @@ def run_scenario(
             next_report += 1.0
     assert first is not None and last is not None
     columns = rec.columns
-    summary = summarize(scenario, driver.status, first, last, columns, driver.stops)
+    facts = machine_facts(plant_values)
+    summary = summarize(scenario, driver.status, first, last, columns, driver.stops, facts)
     wall = time.perf_counter() - t_wall
     summary["wall_time_s"] = wall
     return RunResult(

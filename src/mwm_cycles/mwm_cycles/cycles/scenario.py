@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from mwm_plant.machine import default_facts
 from mwm_plant.physics import TERRAINS
 
 DRIVE_MODES = ("normal", "optimal")
@@ -139,8 +140,10 @@ def load_yaml(text: str, source: str) -> Any:
 class OperatorSettings:
     """How the operator drives (see operator.py); every field can be set in ``operator:``."""
 
-    idle_rpm: float = 850.0  # lever at 0 (what the tachometer shows at idle)
-    max_rpm: float = 2400.0  # lever at 1 (rated speed on the data sheet)
+    # the lever scale (what the tachometer shows at lever 0 and 1): the packaged plant's idle
+    # and maximum engine speed (mwm_plant.machine)
+    idle_rpm: float = field(default_factory=lambda: default_facts().idle_speed_rpm)
+    max_rpm: float = field(default_factory=lambda: default_facts().max_speed_rpm)
     ramp_s: float = 0.5  # time to move the lever over its full travel
     comfort_decel_m_s2: float = 0.6  # planned deceleration towards a stop mark
     approach_speed_m_s: float = 0.35  # final-approach (creep) speed
@@ -284,8 +287,8 @@ EVENT_KEYS: dict[str, str] = {
 }
 
 OPERATOR_KEYS: dict[str, str] = {
-    "idle_rpm": "[1/min] engine speed at lever 0 on the operator's scale (850)",
-    "max_rpm": "[1/min] engine speed at lever 1 (2400)",
+    "idle_rpm": "[1/min] engine speed at lever 0 on the operator's scale (plant's idle speed)",
+    "max_rpm": "[1/min] engine speed at lever 1 (plant's engine.max_speed_rpm)",
     "ramp_s": "[s] lever travel time over 0..1 (0.5)",
     "comfort_decel_m_s2": "[m/s^2] planned deceleration towards a stop mark (0.6)",
     "approach_speed_m_s": "[m/s] final approach (creep) speed (0.35)",
