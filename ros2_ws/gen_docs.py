@@ -55,6 +55,14 @@ REGISTRY: list[Entry] = [
         "controller_node parameters",
         "markdown_table",
     ),
+    Entry(
+        "mwm_can_bridge.params",
+        "src/mwm_can_bridge/config/can_bridge.yaml",
+        "render_params_yaml",
+        "src/mwm_can_bridge/README.md",
+        "can_bridge_node parameters",
+        "markdown_table",
+    ),
 ]
 
 

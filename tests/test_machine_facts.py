@@ -122,3 +122,16 @@ def test_graph_refuses_a_controller_regulation_below_the_motor_stop(
     assert capsys.readouterr().err.strip().splitlines() == [
         "mwm-graph: controller normal.motor_min_ratio 0.4 is below plant hst.motor_min_ratio 0.45"
     ]
+
+
+def test_graph_refuses_a_can_bridge_the_plant_does_not_match(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    f = tmp_path / "plant.yaml"
+    f.write_text("plant_node:\n  ros__parameters:\n    engine:\n      max_speed_rpm: 2200.0\n")
+    args = ["--controller", "can", "--real-time", "--plant-params", str(f), "--duration", "1"]
+    assert graph_main(args) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "mwm-graph: can_bridge max_speed 251.327 rad/s (2400 1/min) differs from plant "
+        "engine.max_speed_rpm 2200"
+    ]

@@ -38,7 +38,7 @@ import can
 
 from mwm_can_bridge.hub import CanHub
 from mwm_can_bridge.j1939 import find_default_dbc
-from mwm_can_bridge.j1939.bridge import default_rx_periods, default_tx_periods
+from mwm_can_bridge.j1939.bridge import BridgeConfig, default_rx_periods, default_tx_periods
 from mwm_can_bridge.j1939.busload import frame_bits, worst_case_frame_bits
 from mwm_can_bridge.j1939.codec import J1939Codec
 from mwm_can_bridge.j1939.mapping import (
@@ -78,7 +78,9 @@ def bus_load_table(codec: J1939Codec, bitrate: int) -> None:
         gear_target=1,
         gearbox_output_speed=70.0,
     )
-    values = plant_signals(st, OperatorState(accelerator_pedal=0.4), EngineContext())
+    values = plant_signals(
+        st, OperatorState(accelerator_pedal=0.4), EngineContext(BridgeConfig().reference_torque)
+    )
     values["OPI1"] = operator_signals(OperatorState(accelerator_pedal=0.4, direction=1))
     values.update(command_signals(Command(0.7, 0.0, 0.4, 188.5, 1, 0.0, 0.0, False)))
     total_exact = total_worst = 0.0

@@ -18,7 +18,6 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
@@ -28,10 +27,11 @@ from mwm_can_bridge.j1939.bus import ResilientBus, make_bus_factory
 from mwm_can_bridge.j1939.codec import J1939Codec
 from mwm_can_bridge.j1939.mapping import Command, OperatorState, PlantState
 from mwm_can_bridge.j1939.runner import BridgeRunner
-from mwm_can_bridge.params import declarations, settings_from
+from mwm_can_bridge.params import SCHEMA, help_text, settings_from
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, one_line, run_node
+from mwm_common.ros_params import declare
 from mwm_interfaces.msg import ActuatorCommand, MachineState, OperatorInput
 
 
@@ -107,16 +107,10 @@ class CanBridgeNode(Node):
         holder.append(sub)
 
     def _declare_all(self) -> dict[str, Any]:
-        values: dict[str, Any] = {}
-        lines = []
-        for name, default, desc in declarations():
-            # dynamic typing: a value of the wrong type reaches settings_from(), which names
-            # the key and the allowed range (instead of rclpy's type exception)
-            self.declare_parameter(
-                name, default, ParameterDescriptor(description=desc, dynamic_typing=True)
-            )
-            values[name] = self.get_parameter(name).value
-            lines.append(f"  {name}: {values[name]!r}")
+        # every -p / params-file value is checked against the schema first (one line naming
+        # the key); ranges and units go into the descriptors; integers stay doubles
+        values = declare(self, SCHEMA)
+        lines = [f"  {name}: {value!r}" for name, value in values.items()]
         self.get_logger().info("parameters:\n" + "\n".join(lines))
         return values
 
@@ -195,7 +189,7 @@ class CanBridgeNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``can_bridge_node``: configuration errors are one line, exit code 2."""
-    return run_node("can_bridge_node", CanBridgeNode, args)
+    return run_node("can_bridge_node", CanBridgeNode, args, help_text=help_text)
 
 
 if __name__ == "__main__":

@@ -159,6 +159,9 @@ class Harness:
     """Bridge with a fake bus: ``sent`` frames, ``commands`` published, explicit time."""
 
     def __init__(self, codec: J1939Codec, **cfg: object) -> None:
+        # the engine speeds these tests are written for (the defaults are the plant's 850 and
+        # 2400 1/min: 89.01 and 251.33 rad/s)
+        cfg = {"idle_speed": 89.0, "max_speed": 251.3, **cfg}
         self.codec = codec
         self.sent: list[can.Message] = []
         self.commands: list[Command] = []

@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 
 import can
 
+from mwm_plant.machine import default_facts
+
 from . import mapping
 from .address_claim import AddressClaimer, ClaimAction, ClaimState, Name
 from .busload import BusLoadMeter
@@ -98,12 +100,15 @@ class BridgeConfig:
     cab_address: int = 0x05  # -1: do not emulate the cab controls (no OPI1)
     ecu_address: int = 0x27  # expected command source; -1 = accept any source (ECU mode)
     names: dict[str, Name] = field(default_factory=lambda: dict(DEFAULT_NAMES))
-    reference_torque: float = 345.0  # N m, EEC1 percent torque base (J1939 SPN 544)
+    # N m, EEC1 percent torque base (J1939 SPN 544): the plant's peak torque
+    reference_torque: float = field(default_factory=lambda: default_facts().reference_torque_nm)
     command_timeout_periods: float = 3.0
     tx_periods: dict[str, float] = field(default_factory=default_tx_periods)
     rx_periods: dict[str, float] = field(default_factory=default_rx_periods)
-    idle_speed: float = 89.0  # rad/s, engine speed request without TSC1 and without pedal
-    max_speed: float = 251.3  # rad/s, request at full accelerator pedal without TSC1
+    # rad/s, engine speed request without TSC1 and without pedal: the plant's idle speed
+    idle_speed: float = field(default_factory=lambda: default_facts().idle_speed_rad_s)
+    # rad/s, request at full accelerator pedal without TSC1: the plant's maximum speed
+    max_speed: float = field(default_factory=lambda: default_facts().max_speed_rad_s)
     state_timeout: float = 0.5  # s without machine_state -> transmit "not available"
     operator_timeout: float = 1.0  # s without operator_input -> pedal "not available"
     bitrate: int = 250000

@@ -161,7 +161,7 @@ def rpm(rad_s: float) -> float:
 class EngineContext:
     """Values the engine messages need besides the plant state."""
 
-    reference_torque: float = 345.0
+    reference_torque: float  # N m, SPN 544 (BridgeConfig.reference_torque: the plant's)
     engine_address: int = 0x00
     transmission_address: int = 0x03
     speed_controller: int | None = None  # SA of the TSC1 sender while overriding
