@@ -15,6 +15,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from mwm_common.schema import replace_block
 
@@ -28,10 +29,13 @@ class Entry:
     yaml_fn: str  # module attribute: () -> str, the YAML text
     readme: str  # relative to the repository root
     block: str  # name of the generated block in the README
-    table_fn: str  # module attribute: () -> str, the markdown table
+    table_fn: str  # module attribute (dotted): () -> str, the markdown table
 
     def _fn(self, name: str) -> Callable[[], str]:
-        fn: Callable[[], str] = getattr(importlib.import_module(self.module), name)
+        obj: Any = importlib.import_module(self.module)
+        for part in name.split("."):  # a function of the module, or e.g. SCHEMA.markdown_table
+            obj = getattr(obj, part)
+        fn: Callable[[], str] = obj
         return fn
 
     def outputs(self) -> dict[Path, str]:
@@ -53,7 +57,7 @@ REGISTRY: list[Entry] = [
         "render_params_yaml",
         "src/mwm_hst_controller/README.md",
         "controller_node parameters",
-        "markdown_table",
+        "SCHEMA.markdown_table",
     ),
     Entry(
         "mwm_can_bridge.params",
@@ -61,7 +65,7 @@ REGISTRY: list[Entry] = [
         "render_params_yaml",
         "src/mwm_can_bridge/README.md",
         "can_bridge_node parameters",
-        "markdown_table",
+        "SCHEMA.markdown_table",
     ),
 ]
 

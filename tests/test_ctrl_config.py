@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import pytest
 from helpers.nodes import spawn_node
@@ -103,3 +104,85 @@ def test_integer_for_float_parameter_keeps_float(
     kind, value = _parameter(ros_env, node[1], "rate_hz")
     assert kind == ParameterType.PARAMETER_DOUBLE
     assert value == 50.0
+
+
+BRIDGE = ("mwm_can_bridge", "can_bridge_node")
+
+
+@pytest.mark.parametrize(
+    ("node", "line_parts"),
+    [
+        (CTL, ["engine.n_idl_rpm", "= 850.0", "[1/min]", "a number in [300, 3000]"]),
+        (CTL, ["lockstep ", "= false", "(read-only)"]),
+        (BRIDGE, ["idle_speed", "= 89.0117918517108", "[rad/s]"]),
+        (BRIDGE, ["bitrate", "= 250000", "[bit/s]", "a whole number in [10000, 1e+06]"]),
+    ],
+)
+def test_help_lists_the_parameters_and_exits_0(
+    workspace: Workspace, ros_env: dict[str, str], node: tuple[str, str], line_parts: list[str]
+) -> None:
+    exe = str(workspace.executable(*node))
+    res = subprocess.run([exe, "--help"], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith(f"usage: ros2 run {node[0]} {node[1]}")
+    lines = [ln for ln in res.stdout.splitlines() if ln.startswith(f"  {line_parts[0]}")]
+    assert len(lines) == 1, res.stdout
+    for part in line_parts[1:]:
+        assert part in lines[0], lines[0]
+    assert "ready" not in res.stdout + res.stderr and "J1939 bridge on" not in res.stdout
+
+
+def _describe(ros_env: dict[str, str], node: str) -> dict[str, Any]:
+    """name -> ParameterDescriptor of every parameter of a running node (ros2 param describe)."""
+    import rclpy
+    from rcl_interfaces.srv import DescribeParameters, ListParameters
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(ros_env["ROS_DOMAIN_ID"]))
+    try:
+        n = Node("describe_probe", namespace="/cfg", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(n)
+
+        def call(srv: Any, name: str, req: Any) -> Any:
+            cli = n.create_client(srv, f"{node}/{name}")
+            assert cli.wait_for_service(timeout_sec=20.0)
+            fut = cli.call_async(req)
+            ex.spin_until_future_complete(fut, timeout_sec=20.0)
+            assert fut.result() is not None
+            return fut.result()
+
+        names = list(call(ListParameters, "list_parameters", ListParameters.Request()).result.names)
+        descs = call(
+            DescribeParameters, "describe_parameters", DescribeParameters.Request(names=names)
+        )
+        n.destroy_node()
+        return {d.name: d for d in descs.descriptors}
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_describe_shows_ranges_and_read_only_flags(
+    procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    from rcl_interfaces.msg import ParameterType
+
+    spawn_node(procs, workspace, *CTL, "/cfg")
+    d = _describe(ros_env, "controller_node")
+    ours = {
+        k: v for k, v in d.items() if k not in ("use_sim_time", "start_type_description_service")
+    }
+    doubles = [v for v in ours.values() if v.type == ParameterType.PARAMETER_DOUBLE]
+    assert len(ours) == 49 and len(doubles) == 46
+    assert all(len(v.floating_point_range) == 1 for v in doubles)
+    r = d["rate_hz"].floating_point_range[0]
+    assert (r.from_value, r.to_value) == (1.0, 1000.0)
+    assert {k for k, v in ours.items() if v.read_only} == {
+        "params_file",
+        "lockstep",
+        "lockstep_wait_operator",
+    }
+    assert "[1/min]" in d["engine.n_idl_rpm"].description

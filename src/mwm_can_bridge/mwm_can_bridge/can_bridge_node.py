@@ -27,7 +27,7 @@ from mwm_can_bridge.j1939.bus import ResilientBus, make_bus_factory
 from mwm_can_bridge.j1939.codec import J1939Codec
 from mwm_can_bridge.j1939.mapping import Command, OperatorState, PlantState
 from mwm_can_bridge.j1939.runner import BridgeRunner
-from mwm_can_bridge.params import SCHEMA, help_text, settings_from
+from mwm_can_bridge.params import SCHEMA, USAGE, settings_from
 from mwm_common.counters import SequenceGaps
 from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, one_line, run_node
@@ -189,7 +189,9 @@ class CanBridgeNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``can_bridge_node``: configuration errors are one line, exit code 2."""
-    return run_node("can_bridge_node", CanBridgeNode, args, help_text=help_text)
+    return run_node(
+        "can_bridge_node", CanBridgeNode, args, help_text=lambda: SCHEMA.help_text(USAGE)
+    )
 
 
 if __name__ == "__main__":

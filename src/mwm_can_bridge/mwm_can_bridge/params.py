@@ -332,12 +332,5 @@ def render_params_yaml() -> str:
     return Schema("/**", SCHEMA, SCHEMA.title).to_yaml(None, YAML_HEADER)
 
 
-def markdown_table() -> str:
-    return SCHEMA.markdown_table()
-
-
-def help_text() -> str:
-    return SCHEMA.help_text(
-        "usage: ros2 run mwm_can_bridge can_bridge_node [--ros-args -p KEY:=VALUE "
-        "| --params-file FILE]"
-    )
+USAGE = "usage: ros2 run mwm_can_bridge can_bridge_node [--ros-args -p KEY:=VALUE ...]"
+"""The first line of ``can_bridge_node --help`` (``SCHEMA.help_text(USAGE)``)."""

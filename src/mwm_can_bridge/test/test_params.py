@@ -12,7 +12,6 @@ import yaml
 from mwm_can_bridge.params import (
     SCHEMA,
     machine_mismatches,
-    markdown_table,
     render_params_yaml,
     settings_from,
 )
@@ -34,7 +33,7 @@ def test_yaml_file_is_the_schema() -> None:
 
 def test_readme_table_is_the_schema() -> None:
     table = extract_block((PKG / "README.md").read_text(), "can_bridge_node parameters")
-    assert table == markdown_table(), "drifted: python ros2_ws/gen_docs.py --write"
+    assert table == SCHEMA.markdown_table(), "drifted: python ros2_ws/gen_docs.py --write"
 
 
 def test_every_number_has_a_range() -> None:

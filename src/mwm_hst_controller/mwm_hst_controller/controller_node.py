@@ -66,10 +66,11 @@ from mwm_hst_controller.control import (
 from mwm_hst_controller.control.params import (
     FILE_SCHEMA,
     LAUNCH_SCHEMA,
+    SCHEMA,
+    USAGE,
     ControllerParams,
     NodeParams,
     default_params_path,
-    help_text,
     node_params_from_flat,
     params_from_flat,
     read_params_file,
@@ -504,7 +505,7 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``controller_node``: a bad parameter is one line on stderr, exit code 2."""
-    return run_node(NODE_NAME, ControllerNode, args, help_text=help_text)
+    return run_node(NODE_NAME, ControllerNode, args, help_text=lambda: SCHEMA.help_text(USAGE))
 
 
 if __name__ == "__main__":

@@ -178,10 +178,12 @@ def test_readme_table_is_the_schema() -> None:
     """The README's parameter table is the schema's (regenerate: python ros2_ws/gen_docs.py
     --write)."""
     from mwm_common.schema import extract_block
-    from mwm_hst_controller.control.params import SCHEMA, markdown_table
+    from mwm_hst_controller.control.params import SCHEMA
 
     table = extract_block(README.read_text(), "controller_node parameters")
-    assert table == markdown_table(), "README table drifted: python ros2_ws/gen_docs.py --write"
+    assert table == SCHEMA.markdown_table(), (
+        "README table drifted: python ros2_ws/gen_docs.py --write"
+    )
     rows = [ln for ln in table.splitlines() if ln.startswith("| `")]
     assert len(rows) == len(SCHEMA) == 49
 

@@ -683,17 +683,8 @@ def render_params_yaml(
     return schema.to_yaml(values, YAML_HEADER, GROUP_TITLES)
 
 
-def markdown_table() -> str:
-    """The README's parameter table (every parameter of the node)."""
-    return SCHEMA.markdown_table()
-
-
-def help_text() -> str:
-    """``controller_node --help``."""
-    return SCHEMA.help_text(
-        "usage: ros2 run mwm_hst_controller controller_node [--ros-args -p KEY:=VALUE "
-        "| --params-file FILE]"
-    )
+USAGE = "usage: ros2 run mwm_hst_controller controller_node [--ros-args -p KEY:=VALUE ...]"
+"""The first line of ``controller_node --help`` (``SCHEMA.help_text(USAGE)``)."""
 
 
 @lru_cache(maxsize=1)
