@@ -199,3 +199,12 @@ def test_every_parameter_has_a_range_and_launch_keys_are_read_only() -> None:
         "lockstep_wait_operator",
     }
     assert SCHEMA["edc.pwm_frequency_hz"].lo == 70.0 and SCHEMA["edc.pwm_frequency_hz"].hi == 200.0
+
+
+def test_typed_config_has_exactly_the_schema_keys() -> None:
+    """The dataclasses of the law and the schema name the same parameters, in the same order."""
+    from mwm_hst_controller.control.params import FILE_SCHEMA, control_schema, node_params_to_flat
+
+    assert list(params_to_flat(ControllerParams())) == control_schema().keys()
+    assert params_to_flat(ControllerParams()) == control_schema().defaults()
+    assert [*node_params_to_flat(NodeParams()), *control_keys()] == FILE_SCHEMA.keys()
