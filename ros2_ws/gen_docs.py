@@ -5,7 +5,8 @@
 
 Each entry of ``DOCS`` is one shipped file (a default parameter YAML) or one generated block of a
 README (between ``<!-- generated: NAME -->`` and ``<!-- end generated: NAME -->``), with the
-function that renders it from the schema. ``tests/test_generated_docs.py`` runs the check.
+function that renders it from the schema. ``tests/test_generated_docs.py`` runs the check (the
+packages' own golden tests compare with the same functions).
 Needs the sourced workspace (the packages import as installed).
 """
 
@@ -34,6 +35,30 @@ class Doc:
         return replace_block(current, self.block, text) if self.block else text
 
 
+def _controller_yaml() -> str:
+    from mwm_hst_controller.control.params import render_params_yaml
+
+    return render_params_yaml()
+
+
+def _controller_table() -> str:
+    from mwm_hst_controller.control.params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
+def _bridge_yaml() -> str:
+    from mwm_can_bridge.params import render_params_yaml
+
+    return render_params_yaml()
+
+
+def _bridge_table() -> str:
+    from mwm_can_bridge.params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
 def _plant_yaml() -> str:
     from mwm_plant.physics.params import to_yaml
 
@@ -59,6 +84,10 @@ def _recorder_table() -> str:
 
 
 DOCS: list[Doc] = [
+    Doc("src/mwm_hst_controller/config/controller.yaml", _controller_yaml),
+    Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
+    Doc("src/mwm_can_bridge/config/can_bridge.yaml", _bridge_yaml),
+    Doc("src/mwm_can_bridge/README.md", _bridge_table, "can_bridge_node parameters"),
     Doc("src/mwm_plant/mwm_plant/config/plant.yaml", _plant_yaml),
     Doc("src/mwm_plant/README.md", _plant_table, "plant_node parameters"),
     Doc("src/mwm_cycles/README.md", _driver_table, "driver_node parameters"),

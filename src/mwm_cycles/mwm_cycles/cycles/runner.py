@@ -29,7 +29,6 @@ from typing import Any
 import yaml
 
 from mwm_common.lockstep import TICK_S, tick_time
-from mwm_common.schema import find_section, flatten, parse_yaml
 from mwm_hst_controller.control import (
     ControllerParams,
     HstController,
@@ -37,10 +36,11 @@ from mwm_hst_controller.control import (
     validate_operator,
 )
 from mwm_hst_controller.control.params import (
-    params_from_flat,
+    file_control_values,
+    params_for_machine,
     params_to_flat,
-    split_flat,
 )
+from mwm_plant.machine import machine_facts
 from mwm_plant.physics import Plant, load_params
 from mwm_plant.physics.params import SCHEMA as PLANT_SPECS
 
@@ -142,12 +142,13 @@ class MachineConfig:
         return MachineConfig(self.param_files, tuple(sorted(merged.items())))
 
     def resolved(self) -> MachineConfig:
-        """The same machine without files: every plant and controller value as an override,
-        so that a worker process (or a Dask worker on another host) needs no parameter files."""
+        """The same machine without files: every plant value and every controller value set
+        (by a file or an override) as an override, so that a worker process (or a Dask worker on
+        another host) needs no parameter files. Controller values not set stay unset: they
+        follow the plant (its idle and maximum speed, its motor's minimum ratio), also when a
+        sweep varies it."""
         values: dict[str, float] = {f"plant.{k}": float(v) for k, v in self.plant_params().items()}
-        values.update(
-            {f"controller.{k}": v for k, v in params_to_flat(self.controller_params()).items()}
-        )
+        values.update({f"controller.{k}": float(v) for k, v in self._controller_set().items()})
         return MachineConfig((), tuple(sorted(values.items())))
 
     def _files(self, kind: str) -> list[str]:
@@ -157,24 +158,21 @@ class MachineConfig:
         plant, _ = split_overrides(dict(self.overrides))
         return load_params(*self._files("plant"), overrides=plant or None)
 
-    def controller_params(self) -> ControllerParams:
+    def _controller_set(self) -> dict[str, Any]:
+        """The controller values set by the files and the overrides (the rest follow the plant)."""
         flat: dict[str, Any] = {}
         for f in self._files("controller"):
-            flat.update(_controller_section(f))
+            flat.update(file_control_values(f))
         _, ctl_over = split_overrides(dict(self.overrides))
         flat.update(ctl_over)
-        return params_from_flat(flat, allow_missing=True)
+        return flat
 
-
-def _controller_section(path: str) -> dict[str, Any]:
-    """The control keys (dotted) of a file's controller_node section, validated."""
-    doc = parse_yaml(Path(path).read_text(encoding="utf-8"), path)
-    control, _ = split_flat(flatten(find_section(doc, "controller_node", path)))
-    try:
-        params_from_flat(control, allow_missing=True)
-    except ValueError as exc:
-        raise ValueError(f"{path}: {exc}") from None
-    return control
+    def controller_params(self, plant: Mapping[str, float] | None = None) -> ControllerParams:
+        """The controller of this machine: values not set follow the plant's machine facts; a
+        value set that contradicts the plant is refused naming both keys (MachineMismatch).
+        ``plant``: this config's plant values when already loaded."""
+        values = self.plant_params() if plant is None else plant
+        return params_for_machine(self._controller_set(), machine_facts(values))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -265,8 +263,9 @@ def run_scenario(
     t_wall = time.perf_counter()
     scenario = scenario.with_drive_mode(drive_mode)
     cfg = config or MachineConfig()
-    plant = Plant(cfg.plant_params())
-    controller = HstController(cfg.controller_params())
+    plant_values = cfg.plant_params()
+    plant = Plant(plant_values)
+    controller = HstController(cfg.controller_params(plant_values))
     driver = ScenarioDriver(scenario, dt=DT)
     rec = Recorder()
     first: dict[str, Any] | None = None
@@ -298,7 +297,8 @@ def run_scenario(
             next_report += 1.0
     assert first is not None and last is not None
     columns = rec.columns
-    summary = summarize(scenario, driver.status, first, last, columns, driver.stops)
+    facts = machine_facts(plant_values)
+    summary = summarize(scenario, driver.status, first, last, columns, driver.stops, facts)
     wall = time.perf_counter() - t_wall
     summary["wall_time_s"] = wall
     return RunResult(
