@@ -124,6 +124,6 @@ def test_output_stage_report() -> None:
     stage24 = OutputStage(EDC, D8, DriverParams())
     rep24 = stage24.pwm(*stage24.currents(1.0, 0.4))
     assert not rep24.supply_limited
-    assert rep24.frequency_pump == 100.0 and rep24.frequency_motor == 100.0
+    assert rep24.pwm_frequency_pump == 100.0 and rep24.pwm_frequency_motor == 100.0
     assert rep24.duty_motor == pytest.approx(0.594 * 21.2 / 24.0)
     assert math.isfinite(rep24.duty_pump_a)

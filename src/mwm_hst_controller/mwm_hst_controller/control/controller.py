@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 from .law import (
     DirectionSelector,
@@ -200,8 +201,8 @@ class HstController:
 
         # output stage
         ia, ib, im = self.stage.currents(pump_signed, motor)
-        pwm = self.stage.pwm(ia, ib, im)
         status = ControllerStatusData(
+            **asdict(self.stage.pwm(ia, ib, im)),  # the PWM report's fields are status fields
             drive_mode=mode,
             direction=direction,
             engine_speed_demand=n_de,
@@ -209,12 +210,6 @@ class HstController:
             motor_displacement_demand=motor,
             gear_demand=self.gear.demand,
             hst_brake_fraction=hst_frac,
-            pwm_frequency_pump=pwm.frequency_pump,
-            pwm_frequency_motor=pwm.frequency_motor,
-            duty_pump_a=pwm.duty_pump_a,
-            duty_pump_b=pwm.duty_pump_b,
-            duty_motor=pwm.duty_motor,
-            supply_limited=pwm.supply_limited,
             plant_state_stale=False,
             rejected_inputs=self.rejected_inputs,
         )

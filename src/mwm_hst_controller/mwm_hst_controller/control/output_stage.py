@@ -101,8 +101,8 @@ def pwm_duty(current: float, resistance: float, supply_voltage: float) -> tuple[
 class PwmReport:
     """PWM state of the three solenoid drivers."""
 
-    frequency_pump: float  # [Hz]
-    frequency_motor: float  # [Hz]
+    pwm_frequency_pump: float  # [Hz]
+    pwm_frequency_motor: float  # [Hz]
     duty_pump_a: float  # [1]
     duty_pump_b: float  # [1]
     duty_motor: float  # [1]
@@ -130,8 +130,8 @@ class OutputStage:
         db, lb = pwm_duty(current_b, self.r_edc, u)
         dm, lm = pwm_duty(current_motor, self.r_d8, u)
         return PwmReport(
-            frequency_pump=self.edc.pwm_frequency_hz,
-            frequency_motor=self.d8.pwm_frequency_hz,
+            pwm_frequency_pump=self.edc.pwm_frequency_hz,
+            pwm_frequency_motor=self.d8.pwm_frequency_hz,
             duty_pump_a=da,
             duty_pump_b=db,
             duty_motor=dm,
