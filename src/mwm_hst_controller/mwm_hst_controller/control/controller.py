@@ -8,6 +8,7 @@ from dataclasses import asdict
 from .law import (
     DirectionSelector,
     GearSelector,
+    ShiftInputs,
     brake_map,
     engine_speed_demand,
     regulation,
@@ -182,9 +183,8 @@ class HstController:
 
         # gear
         lever_active = lever > p.brake.demand_zero
-        event = self.gear.update(
-            t, op, fb, p, self._n_up, pump, motor, lever_active, op.brake_pedal > 0.0
-        )
+        shift = ShiftInputs(self._n_up, pump, motor, lever_active, op.brake_pedal > 0.0)
+        event = self.gear.update(t, op, fb, p, shift)
 
         # brakes and standstill hold
         b = p.brake

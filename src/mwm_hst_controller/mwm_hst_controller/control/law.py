@@ -16,6 +16,7 @@ All speeds in rad/s, ratios in [1], torques in N m, times in s.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from .params import AutoShiftParams, ControllerParams, ManualShiftParams, RegulationLine
 from .signals import (
@@ -98,6 +99,17 @@ class DirectionSelector:
         return self.engaged
 
 
+@dataclass(frozen=True)
+class ShiftInputs:
+    """What the automatic gear shift looks at besides the plant feedback."""
+
+    engine_speed_up: float  # engine speed above which an upshift may happen [rad/s]
+    pump_demand: float  # signed pump displacement ratio demanded
+    motor_demand: float  # motor displacement ratio demanded
+    lever_active: bool  # the driver asks for traction
+    braking: bool  # the brake pedal is pressed
+
+
 class GearSelector:
     """Gear demand: manual shifts (normal mode) and the automatic shift (optimal mode).
 
@@ -173,11 +185,7 @@ class GearSelector:
         op: OperatorCommand,
         fb: PlantFeedback,
         params: ControllerParams,
-        engine_speed_up: float,
-        pump_demand: float,
-        motor_demand: float,
-        lever_active: bool,
-        braking: bool,
+        demand: ShiftInputs,
     ) -> str:
         """Advance the gear logic; returns a short event text ('' when nothing happened)."""
         if self.demand == 0:
@@ -197,45 +205,26 @@ class GearSelector:
                 self.last_shift_t = t
                 return "manual downshift"
             return ""
-        return self._auto(
-            t,
-            fb,
-            params.auto_shift,
-            engine_speed_up,
-            pump_demand,
-            motor_demand,
-            lever_active,
-            braking,
-        )
+        return self._auto(t, fb, params.auto_shift, demand)
 
-    def _auto(
-        self,
-        t: float,
-        fb: PlantFeedback,
-        a: AutoShiftParams,
-        engine_speed_up: float,
-        pump_demand: float,
-        motor_demand: float,
-        lever_active: bool,
-        braking: bool,
-    ) -> str:
+    def _auto(self, t: float, fb: PlantFeedback, a: AutoShiftParams, d: ShiftInputs) -> str:
         if fb.gear != self.demand or t - self.last_shift_t < a.min_interval_s:
             self.reset_timers()
             return ""
-        motor = motor_demand
+        motor = d.motor_demand
         if fb.motor_ratio is not None and math.isfinite(fb.motor_ratio):
             motor = max(motor, fb.motor_ratio)
         up_cond = (
             self.demand == 1
             and motor <= a.upshift_motor_ratio + 1e-9
-            and fb.engine_speed >= engine_speed_up
-            and lever_active
-            and not braking
+            and fb.engine_speed >= d.engine_speed_up
+            and d.lever_active
+            and not d.braking
         )
         down_cond = (
             self.demand == 2
-            and motor_demand >= 1.0 - 1e-9
-            and abs(pump_demand) <= a.downshift_pump_ratio + 1e-9
+            and d.motor_demand >= 1.0 - 1e-9
+            and abs(d.pump_demand) <= a.downshift_pump_ratio + 1e-9
             and abs(fb.velocity) <= a.downshift_max_speed
         )
         self._up_since = (self._up_since if self._up_since is not None else t) if up_cond else None
