@@ -372,6 +372,30 @@ class ControllerNode(Node):
 
     # -- status and diagnostics ----------------------------------------------------------------
 
+    def _health(self, out: ControllerOutput, wall: float) -> tuple[bytes, str]:
+        """The diagnostics level and message: the most severe condition wins."""
+        if self._stale:
+            return DiagnosticStatus.ERROR, "plant state stale" + (
+                " (no MachineState received yet)" if self._state is None else ""
+            )
+        if self._invalid_state:
+            return DiagnosticStatus.ERROR, "plant state invalid (NaN/inf): safe output"
+        if self._op_stale:
+            return DiagnosticStatus.WARN, "operator input timeout: neutral, hold brake, park brake"
+        if not self._op_received and not self.lockstep:
+            return DiagnosticStatus.WARN, "no operator input yet: neutral, hold brake, park brake"
+        if wall < self._loss_warn_until:
+            lost = ", ".join(f"{topic} {g.lost}" for topic, g in self.gaps.items() if g.lost)
+            return DiagnosticStatus.WARN, f"messages lost before the callbacks (overload): {lost}"
+        if out.status.supply_limited:
+            return DiagnosticStatus.WARN, "supply limited: a solenoid current cannot be reached"
+        if out.direction_change_pending:
+            return (
+                DiagnosticStatus.WARN,
+                "direction change refused above the speed limit: destroking",
+            )
+        return DiagnosticStatus.OK, "ok"
+
     def _publish_status(self) -> None:
         out = self._out
         s = out.status
@@ -394,34 +418,7 @@ class ControllerNode(Node):
         if lost > self._lost_reported:
             self._lost_reported = lost
             self._loss_warn_until = wall + 1.0
-        if self._stale:
-            diag.level = DiagnosticStatus.ERROR
-            diag.message = "plant state stale" + (
-                " (no MachineState received yet)" if self._state is None else ""
-            )
-        elif self._invalid_state:
-            diag.level = DiagnosticStatus.ERROR
-            diag.message = "plant state invalid (NaN/inf): safe output"
-        elif self._op_stale:
-            diag.level = DiagnosticStatus.WARN
-            diag.message = "operator input timeout: neutral, hold brake, park brake"
-        elif not self._op_received and not self.lockstep:
-            diag.level = DiagnosticStatus.WARN
-            diag.message = "no operator input yet: neutral, hold brake, park brake"
-        elif wall < self._loss_warn_until:
-            diag.level = DiagnosticStatus.WARN
-            diag.message = "messages lost before the callbacks (overload): " + ", ".join(
-                f"{topic} {g.lost}" for topic, g in self.gaps.items() if g.lost
-            )
-        elif s.supply_limited:
-            diag.level = DiagnosticStatus.WARN
-            diag.message = "supply limited: a solenoid current cannot be reached"
-        elif out.direction_change_pending:
-            diag.level = DiagnosticStatus.WARN
-            diag.message = "direction change refused above the speed limit: destroking"
-        else:
-            diag.level = DiagnosticStatus.OK
-            diag.message = "ok"
+        diag.level, diag.message = self._health(out, wall)
         values = {
             "drive_mode": "optimal" if s.drive_mode == 1 else "normal",
             "direction": str(s.direction),
