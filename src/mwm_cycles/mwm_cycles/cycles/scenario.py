@@ -31,6 +31,8 @@ import yaml
 from mwm_plant.machine import default_facts
 from mwm_plant.physics import TERRAINS
 
+from .thesis import ThesisRef, lookup
+
 DRIVE_MODES = ("normal", "optimal")
 DIRECTIONS = {"forward": 1, "reverse": -1, "neutral": 0}
 SCENARIO_SUFFIXES = (".yaml", ".yml")
@@ -203,12 +205,6 @@ class Event:
     def active(self, route_s: float, t: float) -> bool:
         x = route_s if self.basis == "path" else t
         return self.start <= x < self.end
-
-
-@dataclass(frozen=True)
-class ThesisRef:
-    table: str
-    row: str
 
 
 @dataclass(frozen=True)
@@ -583,8 +579,6 @@ def parse_scenario(
         td = ctx.mapping(top["thesis"], top.where("thesis"), "'thesis'")
         ctx.known(td, {"table": "", "row": ""}, "thesis")
         thesis = ThesisRef(ctx.text(td, "table", ""), ctx.text(td, "row", ""))
-        from .thesis import lookup  # local: thesis.py imports nothing from here
-
         if lookup(thesis) is None:
             raise ctx.fail(
                 top, "thesis", f"no thesis numbers for table {thesis.table} row {thesis.row}"

@@ -9,7 +9,14 @@ recomputed one to the printed digit.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+
+
+@dataclass(frozen=True)
+class ThesisRef:
+    """A row of one of the thesis' tables, as a scenario names it (``thesis:``)."""
+
+    table: str
+    row: str
 
 
 @dataclass(frozen=True)
@@ -19,9 +26,7 @@ class ThesisResult:
 
 
 @dataclass(frozen=True)
-class ThesisRow:
-    table: str
-    row: str
+class ThesisRow(ThesisRef):
     label: str  # the row's first column as the thesis prints it
     normal: ThesisResult
     optimal: ThesisResult
@@ -47,8 +52,8 @@ ROWS: tuple[ThesisRow, ...] = (
 # fmt: on
 
 
-def lookup(ref: Any) -> ThesisRow | None:
-    """The row for a :class:`~.scenario.ThesisRef` (``table``, ``row``), or None."""
+def lookup(ref: ThesisRef | None) -> ThesisRow | None:
+    """The row a reference names, or None."""
     if ref is None:
         return None
     for r in ROWS:
