@@ -152,37 +152,34 @@ def bridge_exe() -> str:
     raise SystemExit("can_bridge_node not found: build and source the workspace first")
 
 
-def run_live(codec: J1939Codec, seconds: float, mode: str) -> None:
+def start_bridge(hub: CanHub, name: str, *params: str) -> tuple[subprocess.Popen[Any], Any, Any]:
+    """Start the bridge on the hub in a namespace of its own (extra ``-p`` params as
+    ``key:=value``) and a ROS node ``name`` in the same namespace with an executor (not spun
+    yet). Returns (bridge process, node, executor); :func:`teardown` stops them."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+
+    ns = f"/{name}_{os.getpid()}"
+    cmd = [bridge_exe(), "--ros-args", "-r", f"__ns:={ns}"]
+    for p in ("interface:=remote", f"channel:={hub.url}", *params):
+        cmd += ["-p", p]
+    proc = subprocess.Popen(
+        [*cmd, "--log-level", "warn"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    rclpy.init()
+    node = rclpy.create_node(name, namespace=ns)
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    return proc, node, ex
+
+
+def run_live(codec: J1939Codec, seconds: float, mode: str) -> None:
     from rclpy.qos import QoSProfile
 
     from mwm_interfaces.msg import ActuatorCommand, MachineState, OperatorInput
 
     with CanHub() as hub:
-        ns = f"/bench_{os.getpid()}"
-        proc = subprocess.Popen(
-            [
-                bridge_exe(),
-                "--ros-args",
-                "-r",
-                f"__ns:={ns}",
-                "-p",
-                "interface:=remote",
-                "-p",
-                f"channel:={hub.url}",
-                "-p",
-                f"mode:={mode}",
-                "--log-level",
-                "warn",
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        rclpy.init()
-        node = rclpy.create_node("bench_bridge", namespace=ns)
-        ex = SingleThreadedExecutor()
-        ex.add_node(node)
+        proc, node, ex = start_bridge(hub, "bench_bridge", f"mode:={mode}")
         spin = threading.Thread(target=ex.spin, daemon=True)
         spin.start()
         bus = can.Bus(**hub.bus_kwargs())

@@ -42,7 +42,7 @@ from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.codec import J1939Codec
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_bridge import bridge_exe, cpu_seconds, teardown  # noqa: E402  (the script beside this one)
+from bench_bridge import cpu_seconds, start_bridge, teardown  # noqa: E402  (the script beside this one)
 
 ECU_SA = 0x27
 IN_CONTROL_LATENCY = 0.050  # s: a command this fresh is "the ECU in control"
@@ -106,9 +106,7 @@ def lat_text(xs: list[float]) -> str:
 
 
 def run(seconds: float, rate: float, as_json: bool) -> int:
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
 
     from mwm_interfaces.msg import ActuatorCommand
@@ -116,17 +114,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
     codec = J1939Codec(find_default_dbc())
     warmup, after = 2.0, 3.0
     with CanHub() as hub:
-        ns = f"/bench_flood_{os.getpid()}"
-        proc = subprocess.Popen(
-            [bridge_exe(), "--ros-args", "-r", f"__ns:={ns}"]
-            + ["-p", "interface:=remote", "-p", f"channel:={hub.url}", "--log-level", "warn"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        rclpy.init()
-        node = rclpy.create_node("bench_flood", namespace=ns)
-        ex = SingleThreadedExecutor()
-        ex.add_node(node)
+        proc, node, ex = start_bridge(hub, "bench_flood")
         lock = threading.Lock()
         sent: dict[int, float] = {}  # HCMD1 sequence -> monotonic time of its latest send
         sent_all: list[float] = []  # every HCMD1 send time
