@@ -47,12 +47,19 @@ def full_load_torque(w: float, p: np.ndarray) -> float:
 
 
 @njit
-def friction_torque(w: float, p: np.ndarray) -> float:
+def _power_share_torque(w: float, share_min: float, share_max: float, p: np.ndarray) -> float:
+    """Torque whose power is share_min resp. share_max of the rated power at the idle resp.
+    rated speed, the torque linear in between (and beyond), never negative."""
     wmax = p[L.P_E_WMAX]
     wmin = p[L.P_E_WMIN]
-    t1 = p[L.P_E_FRMIN] * p[L.P_E_PMAX] / wmin
-    t2 = p[L.P_E_FRMAX] * p[L.P_E_PMAX] / wmax
+    t1 = share_min * p[L.P_E_PMAX] / wmin
+    t2 = share_max * p[L.P_E_PMAX] / wmax
     return max(t1 + (t2 - t1) * (w - wmin) / (wmax - wmin), 0.0)
+
+
+@njit
+def friction_torque(w: float, p: np.ndarray) -> float:
+    return _power_share_torque(w, p[L.P_E_FRMIN], p[L.P_E_FRMAX], p)
 
 
 @njit
@@ -70,11 +77,7 @@ def engine_brake_torque(w: float, w_de: float, p: np.ndarray) -> float:
 
 @njit
 def shuffle_torque(w: float, p: np.ndarray) -> float:
-    wmax = p[L.P_E_WMAX]
-    wmin = p[L.P_E_WMIN]
-    t1 = p[L.P_E_BRMIN] * p[L.P_E_PMAX] / wmin
-    t2 = p[L.P_E_BRMAX] * p[L.P_E_PMAX] / wmax
-    return max(t1 + (t2 - t1) * (w - wmin) / (wmax - wmin), 0.0)
+    return _power_share_torque(w, p[L.P_E_BRMIN], p[L.P_E_BRMAX], p)
 
 
 @njit
