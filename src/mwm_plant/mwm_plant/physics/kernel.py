@@ -55,6 +55,18 @@ def hydraulic_energy(x: np.ndarray, p: np.ndarray) -> float:
 
 
 @njit
+def locked_axles(
+    w: float, m: float, tau: float, bf: float, br: float, dt: float
+) -> tuple[float, float, float, float]:
+    """Both axles locked together (diff lock): one Coulomb DOF with the summed brake bounds,
+    its impulse shared between the axles by their bounds. Returns (wf', wr', lam_f, lam_r)."""
+    wa, lam = coulomb_1(w, m, tau, bf + br, dt)
+    btot = bf + br
+    lam_f = lam * bf / btot if btot > 0.0 else 0.0
+    return wa, wa, lam_f, lam - lam_f
+
+
+@njit
 def init_state(x: np.ndarray, p: np.ndarray) -> None:
     """Machine at rest, engine at idle, charge pressure in both lines, first gear."""
     x[:] = 0.0
@@ -231,12 +243,7 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
         t_ax = transmitted_torque(t_motor, wm0, k, eta)
         if locked:
             mm = 2.0 * jw + jin * k * k
-            wa, lam = coulomb_1(wf0, mm, t_ax - (ff + fr) * r, bf + br, dt)
-            wf1 = wa
-            wr1 = wa
-            btot = bf + br
-            lam_f = lam * bf / btot if btot > 0.0 else 0.0
-            lam_r = lam - lam_f
+            wf1, wr1, lam_f, lam_r = locked_axles(wf0, mm, t_ax - (ff + fr) * r, bf, br, dt)
         else:
             a = jin * k * k
             wf1, wr1, lam_f, lam_r = coulomb_2(
@@ -256,12 +263,7 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
         # motor side free; axle side without the gearbox input
         wm1 = wm0 + dt * t_motor / jin
         if locked:
-            wa, lam = coulomb_1(wf0, 2.0 * jw, -(ff + fr) * r, bf + br, dt)
-            wf1 = wa
-            wr1 = wa
-            btot = bf + br
-            lam_f = lam * bf / btot if btot > 0.0 else 0.0
-            lam_r = lam - lam_f
+            wf1, wr1, lam_f, lam_r = locked_axles(wf0, 2.0 * jw, -(ff + fr) * r, bf, br, dt)
         else:
             wf1, lam_f = coulomb_1(wf0, jw, -ff * r, bf, dt)
             wr1, lam_r = coulomb_1(wr0, jw, -fr * r, br, dt)
