@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 from .law import (
     DirectionSelector,
     GearSelector,
+    ShiftInputs,
     brake_map,
     engine_speed_demand,
     regulation,
@@ -181,9 +183,8 @@ class HstController:
 
         # gear
         lever_active = lever > p.brake.demand_zero
-        event = self.gear.update(
-            t, op, fb, p, self._n_up, pump, motor, lever_active, op.brake_pedal > 0.0
-        )
+        shift = ShiftInputs(self._n_up, pump, motor, lever_active, op.brake_pedal > 0.0)
+        event = self.gear.update(t, op, fb, p, shift)
 
         # brakes and standstill hold
         b = p.brake
@@ -200,8 +201,8 @@ class HstController:
 
         # output stage
         ia, ib, im = self.stage.currents(pump_signed, motor)
-        pwm = self.stage.pwm(ia, ib, im)
         status = ControllerStatusData(
+            **asdict(self.stage.pwm(ia, ib, im)),  # the PWM report's fields are status fields
             drive_mode=mode,
             direction=direction,
             engine_speed_demand=n_de,
@@ -209,12 +210,6 @@ class HstController:
             motor_displacement_demand=motor,
             gear_demand=self.gear.demand,
             hst_brake_fraction=hst_frac,
-            pwm_frequency_pump=pwm.frequency_pump,
-            pwm_frequency_motor=pwm.frequency_motor,
-            duty_pump_a=pwm.duty_pump_a,
-            duty_pump_b=pwm.duty_pump_b,
-            duty_motor=pwm.duty_motor,
-            supply_limited=pwm.supply_limited,
             plant_state_stale=False,
             rejected_inputs=self.rejected_inputs,
         )
