@@ -67,7 +67,7 @@ fi
 
 echo "=== pytest"
 set +e
-python -m pytest -p no:cacheprovider -ra "$@"
+python -m pytest -p no:cacheprovider -ra --durations=15 "$@"
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then

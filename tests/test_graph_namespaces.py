@@ -57,10 +57,13 @@ def test_two_namespaces_two_clocks(procs: ProcessGroup, ros_env: dict[str, str])
     def rising(ts: list[float]) -> bool:
         return all(b >= a for a, b in zip(ts, ts[1:], strict=False))
 
+    # each plant's own clock (the probe may match a lockstep plant only seconds after its start,
+    # so the first value it sees need not be 0): rising, and machine 2 behind machine 1
     for topic in ("/m1/clock", "/m2/clock"):
-        assert clocks[topic][0] == 0.0 and rising(clocks[topic]), topic
+        assert clocks[topic] and rising(clocks[topic]), topic
+    assert clocks["/m2/clock"][-1] < clocks["/m1/clock"][-1] - 0.5
     # machine 2 began at 0 while machine 1 was ahead: its controller follows its own plant, and
     # neither controller's clock ever jumps to the other machine's time
-    assert status["/m2"][0] < 1.0 < AHEAD <= m1_at_m2[-1]
+    assert AHEAD <= m1_at_m2[-1] and status["/m2"][0] + 1.0 < m1_at_m2[-1]
     assert rising(status["/m1"]) and rising(status["/m2"])
     assert status["/m1"][-1] > status["/m2"][-1] + 0.5
