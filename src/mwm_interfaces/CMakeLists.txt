@@ -18,6 +18,7 @@ set(msg_files
   "msg/OperatorInput.msg"
   "msg/WorkEnvironment.msg"
   "msg/ControllerStatus.msg"
+  "srv/InjectFault.srv"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

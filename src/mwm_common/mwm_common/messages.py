@@ -175,10 +175,13 @@ class Message:
         if spec.stamp is not None:
             st = obj.header.stamp
             values[spec.stamp] = stamp_ns(st.sec, st.nanosec)
-        if spec.get_plain is not None:
-            values.update(zip(spec.plain, spec.get_plain(obj), strict=True))
-        else:
-            values.update((name, getattr(obj, name)) for name in spec.plain)
+        try:
+            if spec.get_plain is not None:
+                values.update(zip(spec.plain, spec.get_plain(obj), strict=True))
+            else:
+                values.update((name, getattr(obj, name)) for name in spec.plain)
+        except AttributeError:  # a recording of an older definition: missing fields default
+            values.update((n, getattr(obj, n, spec.defaults[n])) for n in spec.plain)
         for name, sub in spec.nested:
             values[name] = sub.from_object(values[name])
         return _build(cls, values)
@@ -322,6 +325,8 @@ class MachineState(Message):
     drag_force: float = si("N")
     # energy bookkeeping
     energy: EnergyBalance = field(default_factory=EnergyBalance)
+    # faults active in the plant (mwm_common.faults text; '' = none)
+    active_faults: str = ""
 
 
 @dataclass(frozen=True)
@@ -356,6 +361,7 @@ class WorkEnvironment(Message):
     rolling_resistance: float = si("1")  # < 0 = the surface's value
     loading_force: float = si("N")
     payload_mass: float = si("kg")
+    faults: str = ""  # the scenario's active faults (mwm_common.faults text)
 
 
 MESSAGES: tuple[type[Message], ...] = (

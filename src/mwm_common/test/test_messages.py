@@ -102,7 +102,7 @@ def test_flat_dict_names_nested_fields_with_a_prefix() -> None:
     d = st.as_dict()
     assert list(d)[:3] == ["stamp_ns", "sim_time", "engine_speed"]
     assert d["energy_fuel_energy"] == 1.5 and d["gear"] == 2 and "energy" not in d
-    assert len(d) == 1 + 51 + 17  # stamp, the 51 own fields, the 17 of EnergyBalance
+    assert len(d) == 1 + 52 + 17  # stamp, the 52 own fields, the 17 of EnergyBalance
     assert list(d) == MachineState.keys()
     assert MachineState.from_dict(d) == st
     nested = st.as_dict(stamp=False, nested=True)

@@ -105,5 +105,6 @@ def test_decoded_message_of_another_reader() -> None:
         "env_rolling_resistance": -1.0,
         "env_loading_force": 0.0,
         "env_payload_mass": 250.0,
+        "env_faults": "",  # a recording of a definition before the field: the default
     }
     assert msg_to_dict(Env())["stamp_ns"] == 10_000_000

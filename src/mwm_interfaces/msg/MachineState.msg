@@ -68,3 +68,6 @@ float64 drag_force                  # [N] F_AR
 
 # --- Energy bookkeeping ---
 EnergyBalance energy
+
+string active_faults                # faults active in the plant at this state, 'TARGET.MODE[=VALUE]' joined by ';'
+                                    # in catalogue order ('' = none); mwm_common.faults, README 'Fault injection'

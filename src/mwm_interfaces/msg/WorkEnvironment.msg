@@ -9,3 +9,5 @@ string surface                      # terrain name from the plant's surface tabl
 float64 rolling_resistance          # [1] rolling resistance coefficient f_r override; < 0 = use the surface's value
 float64 loading_force               # [N] loading (digging) force against the direction of travel, >= 0
 float64 payload_mass                # [kg] payload carried, 0 .. the plant's body.max_payload_kg (2500)
+string faults                       # the scenario's faults active at this stamp, 'TARGET.MODE[=VALUE]' joined by ';'
+                                    # ('' = none); the plant adds those injected at run time (mwm_common.faults)

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 
 from . import layout as L
+from mwm_common.faults import parse_faults
+
 from .kernel import hydraulic_energy, init_state, kinetic_energy, run
 from .limits import check_environment, finite
 from .packing import pack
@@ -79,6 +81,7 @@ class Plant:
         self.y = np.zeros(L.NY)
         self._remainder = 0.0
         self.surface = DEFAULT_TERRAIN
+        self.scenario_faults = ""  # the scenario's active faults (mwm_common.faults text)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -145,6 +148,7 @@ class Plant:
         rolling_resistance: float | None = None,
         loading_force: float | None = None,
         payload_mass: float | None = None,
+        faults: str | None = None,
     ) -> None:
         """Slope [rad], terrain name, f_r override (< 0: the terrain's), loading force [N],
         payload [kg]. Omitted fields keep their value; all are checked before any applies, the
@@ -152,6 +156,9 @@ class Plant:
         payload and slope, a slope the machine can stand on with that payload there)."""
         new = self.u.copy()
         surf = self.surface
+        if faults is not None:
+            parse_faults(faults)  # FaultError (a ValueError) names a bad fault
+            self.scenario_faults = faults
         if slope is not None:
             new[L.U_SLOPE] = _in_range("slope", slope, -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
         if surface is not None:
