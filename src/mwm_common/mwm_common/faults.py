@@ -75,7 +75,9 @@ def _sensor_modes(unit: str) -> tuple[Mode, ...]:
         Mode("stuck", "reads the value it had when the fault started"),
         Mode("offset", "reads the true value plus VALUE", "offset", unit, 0.0),
         Mode("gain", "reads the true value times VALUE", "factor", "1", 1.0, -10.0, 10.0),
-        Mode("noise", "reads the true value plus white noise", "standard deviation", unit, 0.0, 0.0),
+        Mode(
+            "noise", "reads the true value plus white noise", "standard deviation", unit, 0.0, 0.0
+        ),
         Mode(
             "dropout",
             "a share VALUE of the readings is lost (J1939 error indicator; NaN to the controller)",
@@ -104,7 +106,9 @@ _COIL = (
     Mode("short", "short circuit to supply: the coil's maximum current, whatever is commanded"),
 )
 _CAN_PGN = (
-    Mode("lost", "a share VALUE of the frames of this PGN is lost", "share lost", "1", 1.0, 0.0, 1.0),
+    Mode(
+        "lost", "a share VALUE of the frames of this PGN is lost", "share lost", "1", 1.0, 0.0, 1.0
+    ),
     Mode("delayed", "every frame of this PGN arrives VALUE late", "delay", "s", 0.1, 0.0, 10.0),
     Mode(
         "corrupted",
@@ -123,7 +127,9 @@ CATALOGUE: tuple[Target, ...] = (
     Target("edc_a", "solenoid", "EDC coil A (pump forward)", _COIL),
     Target("edc_b", "solenoid", "EDC coil B (pump reverse)", _COIL),
     Target("d8", "solenoid", "D8 coil (motor displacement)", _COIL),
-    Target("pump_servo", "servo", "pump swashplate servo", (Mode("stuck", "servo frozen where it is"),)),
+    Target(
+        "pump_servo", "servo", "pump swashplate servo", (Mode("stuck", "servo frozen where it is"),)
+    ),
     Target("motor_servo", "servo", "motor servo", (Mode("stuck", "servo frozen where it is"),)),
     Target(
         "leakage",
@@ -135,24 +141,57 @@ CATALOGUE: tuple[Target, ...] = (
         "relief",
         "hydraulic",
         "high-pressure relief valves",
-        (Mode("drift", "relief setting moved by VALUE", "change of setting", "Pa", -1.0e7, -4.0e7, 1.0e7),),
+        (
+            Mode(
+                "drift",
+                "relief setting moved by VALUE",
+                "change of setting",
+                "Pa",
+                -1.0e7,
+                -4.0e7,
+                1.0e7,
+            ),
+        ),
     ),
     Target(
         "charge",
         "hydraulic",
         "charge pressure",
-        (Mode("lost", "charge pressure falls to VALUE of its setting", "share kept", "1", 0.0, 0.0, 1.0),),
+        (
+            Mode(
+                "lost",
+                "charge pressure falls to VALUE of its setting",
+                "share kept",
+                "1",
+                0.0,
+                0.0,
+                1.0,
+            ),
+        ),
     ),
     Target(
         "engine",
         "engine",
         "diesel engine",
         (
-            Mode("derate", "torque limited to VALUE % of the full-load curve", "torque", "%", 50.0, 0.0, 100.0),
+            Mode(
+                "derate",
+                "torque limited to VALUE % of the full-load curve",
+                "torque",
+                "%",
+                50.0,
+                0.0,
+                100.0,
+            ),
             Mode("stall", "the engine stalls (stops) when the fault starts"),
         ),
     ),
-    Target("can", "can", "the bridge's CAN controller", (Mode("bus_off", "the bridge is bus-off: it neither sends nor receives"),)),
+    Target(
+        "can",
+        "can",
+        "the bridge's CAN controller",
+        (Mode("bus_off", "the bridge is bus-off: it neither sends nor receives"),),
+    ),
 )
 _BY_NAME: dict[str, Target] = {t.name: t for t in CATALOGUE}
 CAN_PREFIX = "can."
@@ -194,7 +233,9 @@ def mode_of(target: str, mode: str) -> Mode:
     if target.startswith(CAN_PREFIX):
         pgn = target[len(CAN_PREFIX) :]
         if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*|\d+|0x[0-9A-Fa-f]+", pgn):
-            raise FaultError(f"fault target '{target}': 'can.' must be followed by a PGN name or number")
+            raise FaultError(
+                f"fault target '{target}': 'can.' must be followed by a PGN name or number"
+            )
         modes: tuple[Mode, ...] = _CAN_PGN
     elif target in _BY_NAME:
         modes = _BY_NAME[target].modes
@@ -204,9 +245,8 @@ def mode_of(target: str, mode: str) -> Mode:
         )
     found = next((m for m in modes if m.name == mode), None)
     if found is None:
-        raise FaultError(
-            f"fault '{target}.{mode}': unknown mode '{mode}' (allowed: {', '.join(m.name for m in modes)})"
-        )
+        allowed = ", ".join(m.name for m in modes)
+        raise FaultError(f"fault '{target}.{mode}': unknown mode '{mode}' (allowed: {allowed})")
     return found
 
 
@@ -219,9 +259,8 @@ def make_fault(target: str, mode: str, value: float | None = None) -> Fault:
         return Fault(target, mode, m.default)
     v = m.default if value is None else float(value)
     if not math.isfinite(v) or not m.lo <= v <= m.hi:
-        raise FaultError(
-            f"fault '{target}.{mode}': value {v:g} out of range [{m.lo:g}, {m.hi:g}] {m.unit}".rstrip()
-        )
+        rng = f"[{m.lo:g}, {m.hi:g}] {m.unit}".rstrip()
+        raise FaultError(f"fault '{target}.{mode}': value {v:g} out of range {rng}")
     return Fault(target, mode, v)
 
 
@@ -438,6 +477,12 @@ def markdown_table() -> str:
                 rng = "none"
             rows.append(f"| `{t.name}.{m.name}` | {t.group} | {t.doc}: {m.doc} | {rng} |")
     for m in _CAN_PGN:
-        rng = f"{m.value_doc} [{m.unit}] (default {m.default:g}, {m.lo:g} .. {m.hi:g})" if m.takes_value else "none"
-        rows.append(f"| `can.<PGN>.{m.name}` | can | frames of one PGN (name or number): {m.doc} | {rng} |")
+        rng = (
+            f"{m.value_doc} [{m.unit}] (default {m.default:g}, {m.lo:g} .. {m.hi:g})"
+            if m.takes_value
+            else "none"
+        )
+        rows.append(
+            f"| `can.<PGN>.{m.name}` | can | frames of one PGN (name or number): {m.doc} | {rng} |"
+        )
     return "\n".join(rows)
