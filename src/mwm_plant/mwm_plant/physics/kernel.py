@@ -162,7 +162,7 @@ def step(x: np.ndarray, u: np.ndarray, p: np.ndarray, y: np.ndarray, tmp: np.nda
     else:
         fr_pd = governor_rack(we, w_de, p)
         rack = x[L.X_RACK] + (fr_pd - x[L.X_RACK]) * (1.0 - np.exp(-dt / p[L.P_E_TFR]))
-        t_full = full_load_torque(we, p)
+        t_full = full_load_torque(we, p) * p[L.P_E_TQ_FACTOR]  # < 1: engine.derate fault
         t_fr = friction_torque(we, p)
         t_co = rack * (t_full + t_fr)
         t_fe = t_fr + engine_brake_torque(we, w_de, p)  # all the engine's own losses

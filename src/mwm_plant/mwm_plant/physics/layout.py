@@ -187,6 +187,7 @@ P_H_CVM = next(_derived)  # motor viscous friction [N m s]
 P_H_T0M = next(_derived)  # motor constant friction [N m]
 P_PB_RATE_ON = next(_derived)  # park brake engage rate: holding torque / engage time [N m/s]
 P_PB_RATE_OFF = next(_derived)  # release rate: holding torque / release time [N m/s]
+P_E_TQ_FACTOR = next(_derived)  # full-load torque factor: 1, or the engine.derate fault's share
 NP = next(_derived)
 
 # ---------------------------------------------------------------- auxiliary outputs y

@@ -75,5 +75,6 @@ def pack(values: Mapping[str, float]) -> np.ndarray:
         p[k0] = (1.0 - fs - vs) * tl
     p[L.P_PB_RATE_ON] = p[L.P_PB_TMAX] / si["wheels.park_brake_engage_time_s"]
     p[L.P_PB_RATE_OFF] = p[L.P_PB_TMAX] / si["wheels.park_brake_release_time_s"]
+    p[L.P_E_TQ_FACTOR] = 1.0  # the full-load curve as it is (faults.effective: engine.derate)
     p[L.P_E_ETA0] = indicated_efficiency_peak(p, si["engine.bsfc_min_g_kwh"])
     return p

@@ -6,9 +6,17 @@
     plant.advance(0.01)          # machine seconds, fixed internal step (1 ms default)
     st = plant.state()           # MachineState field names, SI units
 
-Bad input (NaN, inf, out of range, unknown surface) raises ValueError naming the field and
-leaves the plant untouched. Nothing non-finite ever reaches the state: the kernel is checked
-after every advance and a non-finite state raises (it has not happened in the test envelope).
+Faults (``mwm_common.faults`` text, README "Fault injection"): the scenario's set
+(``set_environment(faults=...)``, replaced each time) and a runtime set (``inject_faults``,
+``clear_faults``, ``set_runtime_faults``; each runtime fault until cleared or for a duration of
+machine time). Their union (the runtime fault wins for the same TARGET.MODE) is in force at every
+step (``faults.effective``: the physical ones change the kernel's inputs / parameters) and is
+reported as ``active_faults`` in ``state()``.
+
+Bad input (NaN, inf, out of range, unknown surface, a bad fault) raises ValueError naming the
+field and leaves the plant untouched. Nothing non-finite ever reaches the state: the kernel is
+checked after every advance and a non-finite state raises (it has not happened in the test
+envelope).
 """
 
 from __future__ import annotations
@@ -19,9 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from . import layout as L
-from mwm_common.faults import parse_faults
+from mwm_common.faults import Fault, FaultError, format_faults, mode_of, parse_faults
 
+from . import layout as L
+from .faults import Effective, effective, physical, stall_engine
 from .kernel import hydraulic_energy, init_state, kinetic_energy, run
 from .limits import check_environment, finite
 from .packing import pack
@@ -82,12 +91,21 @@ class Plant:
         self._remainder = 0.0
         self.surface = DEFAULT_TERRAIN
         self.scenario_faults = ""  # the scenario's active faults (mwm_common.faults text)
+        self._runtime: dict[str, tuple[Fault, float]] = {}  # key -> (fault, end time [s])
+        self._merged: tuple[str, str] | None = None  # (scenario text + runtime keys, merged)
+        self._applied: str | None = None  # the fault text _effect was computed for
+        self._effect = Effective((), None, False)
+        self._u_eff = np.zeros(L.NU)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
     def reset(self) -> None:
         """Machine at rest at the origin, engine idling, first gear, commands zero, park brake
-        released (the library default; plant_node applies it until a commander releases it)."""
+        released (the library default; plant_node applies it until a commander releases it).
+        Every fault (scenario and runtime) is cleared."""
+        self.scenario_faults = ""
+        self._runtime.clear()
+        self._applied = None
         init_state(self.x, self.p)
         self.u[:] = 0.0
         self.u[L.U_WREQ] = self.p[L.P_E_WIDL]
@@ -156,9 +174,9 @@ class Plant:
         payload and slope, a slope the machine can stand on with that payload there)."""
         new = self.u.copy()
         surf = self.surface
+        new_faults = self.scenario_faults
         if faults is not None:
-            parse_faults(faults)  # FaultError (a ValueError) names a bad fault
-            self.scenario_faults = faults
+            new_faults = format_faults(parse_faults(faults))  # FaultError names a bad fault
         if slope is not None:
             new[L.U_SLOPE] = _in_range("slope", slope, -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
         if surface is not None:
@@ -177,13 +195,104 @@ class Plant:
         check_environment(float(new[L.U_SLOPE]), surf, float(new[L.U_PAYLOAD]), self.p)
         self.u[:] = new
         self.surface = surf
+        self.scenario_faults = new_faults
+
+    # ------------------------------------------------------------------ faults
+    def inject_faults(self, text: str, duration: float = 0.0) -> str:
+        """Add runtime faults (replacing one of the same TARGET.MODE) from now on, for
+        ``duration`` machine seconds (0 = until cleared); returns the runtime set's text.
+        FaultError (a ValueError) for a bad text or duration, nothing changed."""
+        faults = parse_faults(text)
+        d = _in_range("duration", duration, 0.0, 1.0e9)
+        end = self.time + d if d > 0.0 else math.inf
+        for f in faults:
+            self._runtime[f.key] = (f, end)
+        return self.runtime_faults
+
+    def clear_faults(self, text: str = "") -> str:
+        """Remove runtime faults by TARGET.MODE (a value is ignored); '' removes all. Returns
+        the runtime set's text. An unknown fault name raises FaultError."""
+        keys = []
+        for part in text.split(";"):
+            name = part.partition("=")[0].strip()
+            if name:
+                target, _, mode = name.rpartition(".")
+                if not target:
+                    raise FaultError(f"fault '{name}': expected TARGET.MODE, e.g. edc_a.open")
+                mode_of(target, mode)  # FaultError naming what is allowed
+                keys.append(f"{target}.{mode}")
+        if not text.strip():
+            self._runtime.clear()
+        for k in keys:
+            self._runtime.pop(k, None)
+        return self.runtime_faults
+
+    def set_runtime_faults(self, text: str) -> str:
+        """Replace the whole runtime set (each fault until cleared); '' clears it."""
+        faults = parse_faults(text)
+        self._runtime = {f.key: (f, math.inf) for f in faults}
+        return self.runtime_faults
+
+    @property
+    def runtime_faults(self) -> str:
+        """The runtime faults in force now (canonical text)."""
+        t = self.time
+        return format_faults(f for f, end in self._runtime.values() if t < end)
+
+    @property
+    def active_faults(self) -> str:
+        """Every fault in force now: the scenario's and the runtime ones (canonical text)."""
+        if not self._runtime:
+            return self.scenario_faults
+        t = self.time
+        live = tuple(k for k, (_, end) in self._runtime.items() if t < end)
+        key = self.scenario_faults + "|" + ";".join(live)
+        if self._merged is None or self._merged[0] != key:
+            faults = [*parse_faults(self.scenario_faults), *(self._runtime[k][0] for k in live)]
+            self._merged = (key, format_faults(faults))
+        return self._merged[1]
+
+    def _apply_faults(self) -> tuple[np.ndarray, np.ndarray]:
+        """The (u, p) the kernel runs on under the faults in force now; a starting
+        engine.stall stalls the engine."""
+        text = self.active_faults
+        if text != self._applied:
+            prev = self._effect.stall if self._applied is not None else False
+            self._effect = effective(physical(text), self.p)
+            self._applied = text
+            if self._effect.stall and not prev:
+                stall_engine(self.x, self.p)
+        eff = self._effect
+        u = self.u
+        if eff.currents:
+            u = self._u_eff
+            u[:] = self.u
+            for slot, current in eff.currents:
+                u[slot] = current
+        return u, (self.p if eff.p is None else eff.p)
+
+    def _steps_to_fault_end(self) -> int:
+        """Steps until the next runtime fault ends (a large number when none does)."""
+        t = self.time
+        ends = [end for _, end in self._runtime.values() if t < end < math.inf]
+        if not ends:
+            return 1 << 62
+        return max(1, math.ceil((min(ends) - t) / self.dt - 1e-9))
 
     # ------------------------------------------------------------------ running
     def step(self, n: int = 1) -> None:
         """Advance n fixed steps."""
         if n < 0:
             raise ValueError("n must be >= 0")
-        run(self.x, self.u, self.p, self.y, int(n))
+        n = int(n)
+        if not self._runtime and not self.scenario_faults and self._applied in (None, ""):
+            run(self.x, self.u, self.p, self.y, n)  # no fault: the plain arrays
+        else:
+            while n > 0:  # the fault set changes only between these pieces
+                m = min(n, self._steps_to_fault_end())
+                u, p = self._apply_faults()
+                run(self.x, u, p, self.y, m)
+                n -= m
         if not np.all(np.isfinite(self.x)):
             raise FloatingPointError(f"non-finite plant state at t = {self.time:.3f} s")
 
@@ -220,6 +329,7 @@ class Plant:
             raise ValueError("'sim.step_s' can only be set at start-up")
         self.params = dict(values)
         self.p[:] = packed
+        self._applied = None  # the fault parameters are derived from p
 
     def environment_snapshot(self) -> tuple[np.ndarray, str]:
         """The environment inputs (slope, terrain, f_r, loading force, payload), for
@@ -312,4 +422,5 @@ class Plant:
             "loading_force": float(self.u[L.U_FLOAD]),
             "drag_force": float(y[L.Y_FAR]),
             "energy": self.energy(),
+            "active_faults": self.active_faults,
         }
