@@ -6,9 +6,18 @@ Topics (all names relative, so ``--ros-args -r __ns:=/machine2`` runs a second m
              /clock            rosgraph_msgs/Clock (lockstep mode only; global unless remapped:
                                mwm-graph / the launch file use <namespace>/clock)
   subscribes actuator_command  mwm_interfaces/ActuatorCommand
-             work_environment  mwm_interfaces/WorkEnvironment
+             work_environment  mwm_interfaces/WorkEnvironment (its ``faults``: the scenario's)
+             inject_fault      std_msgs/String: runtime faults to add ('TARGET.MODE[=VALUE]'
+                               joined by ';'), '-TARGET.MODE' clears one, 'clear' clears all
 Services:    ~/reset           std_srvs/Trigger: machine back to rest at the origin, engine idling
                                (node-private: ``/<ns>/plant_node/reset``)
+             ~/inject_fault    mwm_interfaces/InjectFault: add / clear runtime faults
+
+Faults: the scenario's (work_environment) and the runtime ones (service, topic) are merged in
+the plant (``Plant.active_faults``), applied from the next tick on (in lockstep: the next
+tick, so a run stays deterministic) and published in every MachineState.active_faults. A bad
+fault text is refused with the reason (service response, a warning) and counted
+(diagnostics rejected_faults), never applied in part.
 
 Real-time mode (default): a wall-clock timer at ``rate_hz`` advances the physics by the
 monotonic time elapsed since the last tick (fixed internal step, remainder carried), so the
@@ -51,6 +60,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from mwm_common.counters import SequenceGaps
@@ -60,6 +70,7 @@ from mwm_common.node_main import counting, run_node
 from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import changed_values, declare
 from mwm_interfaces.msg import ActuatorCommand, MachineState, WorkEnvironment
+from mwm_interfaces.srv import InjectFault
 from mwm_plant.node_params import ENVIRONMENT, NODE, NODE_NAME, PHYSICS, help_text, physics
 from mwm_plant.physics import ParameterError, Plant, load_params, pack
 from mwm_plant.physics.limits import RANGED_FIELDS, clamp_command, overspeed
@@ -131,6 +142,11 @@ class PlantNode(Node):
         )
         self.lost_reported = (0, 0)
         self.srv_reset = self.create_service(Trigger, "~/reset", self._on_reset)
+        self.srv_fault = self.create_service(InjectFault, "~/inject_fault", self._on_inject_fault)
+        self.sub_fault = self.create_subscription(String, "inject_fault", self._on_fault_topic, 10)
+        self.fault_requests = 0  # accepted runtime fault requests (service + topic)
+        self.rejected_faults = 0
+        self.rejected_faults_reported = 0
 
         # counters and watchdog
         self.states_published = 0
@@ -255,6 +271,44 @@ class PlantNode(Node):
             loading_force=v["environment.loading_force_n"],
             payload_mass=v["environment.payload_kg"],
         )
+
+    def _fault_request(self, faults: str, clear: bool, duration: float) -> tuple[bool, str]:
+        """Apply one runtime fault request to the plant: (accepted, message). A bad request
+        changes nothing; it is counted and logged."""
+        try:
+            if clear:
+                active = self.plant.clear_faults(faults)
+                what = f"cleared {faults.strip() or 'all runtime faults'}"
+            else:
+                if not faults.strip():
+                    raise ValueError("no fault given (e.g. edc_a.open; 'clear' clears all)")
+                active = self.plant.inject_faults(faults, duration)
+                what = f"injected {faults.strip()}" + (f" for {duration:g} s" if duration else "")
+        except ValueError as exc:  # FaultError included
+            self.rejected_faults += 1
+            self.get_logger().warning(f"fault request refused ({self.rejected_faults}): {exc}")
+            return False, str(exc)
+        self.fault_requests += 1
+        msg = f"{what}; runtime faults: {active or 'none'}"
+        self.get_logger().info(msg)
+        return True, msg
+
+    def _on_inject_fault(
+        self, req: InjectFault.Request, resp: InjectFault.Response
+    ) -> InjectFault.Response:
+        resp.accepted, resp.message = self._fault_request(req.faults, req.clear, req.duration)
+        resp.active_faults = self.plant.runtime_faults
+        return resp
+
+    def _on_fault_topic(self, msg: String) -> None:
+        """inject_fault topic: 'F[;F..]' adds, '-F[;-F..]' clears those, 'clear' clears all."""
+        text = msg.data.strip()
+        if text == "clear":
+            self._fault_request("", True, 0.0)
+        elif text.startswith("-"):
+            self._fault_request(";".join(p.strip().lstrip("-") for p in text.split(";")), True, 0.0)
+        else:
+            self._fault_request(text, False, 0.0)
 
     def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
         self._reset_plant()
@@ -442,6 +496,15 @@ class PlantNode(Node):
                 f" actuator_command, {lost[1] - self.lost_reported[1]} work_environment"
             )
         self.lost_reported = lost
+        if self.rejected_faults != self.rejected_faults_reported:
+            level = max(level, warn)
+            msgs.append(
+                f"{self.rejected_faults - self.rejected_faults_reported} fault request(s) refused"
+            )
+        self.rejected_faults_reported = self.rejected_faults
+        if st["active_faults"]:
+            level = max(level, warn)
+            msgs.append(f"faults active: {st['active_faults']}")
         lifted = [a for a in ("front", "rear") if st[f"{a}_normal_force"] <= 0.0]
         if lifted:  # the machine would tip: the 2D body only clips the normal force at 0
             level = max(level, warn)
@@ -483,6 +546,10 @@ class PlantNode(Node):
             "axle_lifted": " ".join(lifted) or "none",
             "lockstep_timeouts": str(self.lockstep_timeouts),
             "numeric_faults": str(self.numeric_faults),
+            "active_faults": st["active_faults"] or "none",
+            "runtime_faults": self.plant.runtime_faults or "none",
+            "fault_requests": str(self.fault_requests),
+            "rejected_faults": str(self.rejected_faults),
             "energy_balance_error_j": f"{st['energy']['balance_error']:.1f}",
         }
         status = DiagnosticStatus(
