@@ -35,6 +35,12 @@ the operator command is neutral and the park brake is applied besides the hold b
 mode; in lockstep each state comes with its operator input).  ``park_brake_release`` is true only
 while the node controls normally.
 
+Sensor faults: the node reads MachineState through ``control.sensors.SensorReader`` (the sensor
+faults of ``active_faults`` applied, as a real sensor would read); the plausibility monitor of
+``HstController`` trips to the safe state on a sensor without a valid value or out of range for
+``sensors.DEBOUNCE_S`` (latched until plausible for ``sensors.RECOVER_S`` or a plant reset):
+diagnostics ERROR "sensor fault: ...", ``sensor_fault``, ``sensor_fault_trips``.
+
 Overload: messages lost before the callbacks (DDS queue overflow under a flood) are counted per
 subscribed topic from the publication sequence numbers (diagnostics
 ``<topic>_received`` / ``<topic>_lost``, WARN for a second after a loss).
@@ -81,6 +87,7 @@ from mwm_hst_controller.control.params import (
     read_section,
     split_flat,
 )
+from mwm_hst_controller.control.sensors import SensorReader
 from mwm_interfaces.msg import ActuatorCommand, ControllerStatus, MachineState, OperatorInput
 
 NODE_NAME = "controller_node"
@@ -91,9 +98,11 @@ def operator_from_msg(msg: OperatorInput) -> OperatorCommand:
     return from_msg(msg, OperatorCommand)
 
 
-def feedback_from_msg(msg: MachineState) -> PlantFeedback:
-    """MachineState -> PlantFeedback."""
-    return PlantFeedback.from_state(from_msg(msg, MachineStateData))
+def feedback_from_msg(msg: MachineState, reader: SensorReader | None = None) -> PlantFeedback:
+    """MachineState -> PlantFeedback: what the sensors read under its active_faults (with a
+    ``reader``), else the true values."""
+    data = from_msg(msg, MachineStateData)
+    return reader.feedback(data) if reader is not None else PlantFeedback.from_state(data)
 
 
 class ControllerNode(Node):
@@ -130,6 +139,8 @@ class ControllerNode(Node):
 
         # 3. controller and state
         self.controller = HstController(params)
+        self.sensors = SensorReader()  # the sensor faults of MachineState.active_faults
+        self._sensor_fault = ""
         self._op = OperatorCommand()  # neutral until the first good OperatorInput
         self._op_received = False
         self._op_t: float | None = None  # node-clock time of the last OperatorInput
@@ -345,13 +356,15 @@ class ControllerNode(Node):
         """One control step at t, in lockstep and in real time: the command stamped ``stamp``;
         the safe output when ``state`` is None (stale) or the step fails."""
         self._invalid_state = False
+        self._sensor_fault = ""
         if state is None:
             out = self.controller.safe_output(stale=True)
         else:
             try:
-                fb = feedback_from_msg(state)
+                fb = feedback_from_msg(state, self.sensors)
                 out = self.controller.update(t, op, fb, operator_lost=operator_lost)
-                self._invalid_state = out.safe_state
+                self._invalid_state = out.safe_state and not out.sensor_fault
+                self._sensor_fault = out.sensor_fault
             except Exception as e:  # noqa: BLE001 - never crash the control loop
                 self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
                 out = self.controller.safe_output(stale=False)
@@ -378,6 +391,8 @@ class ControllerNode(Node):
             return DiagnosticStatus.ERROR, "plant state stale" + (
                 " (no MachineState received yet)" if self._state is None else ""
             )
+        if self._sensor_fault:
+            return DiagnosticStatus.ERROR, f"sensor fault: {self._sensor_fault}: safe state"
         if self._invalid_state:
             return DiagnosticStatus.ERROR, "plant state invalid (NaN/inf): safe output"
         if self._op_stale:
@@ -443,6 +458,10 @@ class ControllerNode(Node):
             "last_shift_event": self._last_shift_event,
             "control_ticks": str(self._ticks),
             "plant_resets": str(self.plant_resets),
+            "sensor_fault": self._sensor_fault or "none",
+            "sensor_fault_trips": str(self.controller.monitor.trips),
+            "active_faults": (self._state.active_faults if self._state is not None else "")
+            or "none",
         }
         for topic, g in self.gaps.items():
             values[f"{topic}_received"] = str(g.received)

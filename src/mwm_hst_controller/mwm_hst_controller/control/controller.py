@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 from .law import (
     DirectionSelector,
@@ -16,6 +16,7 @@ from .law import (
 )
 from .output_stage import OutputStage
 from .params import RPM, ControllerParams, RegulationLine
+from .sensors import PlausibilityMonitor, sensor_ranges
 from .signals import (
     DIRECTION_NEUTRAL,
     DRIVE_MODE_NORMAL,
@@ -105,6 +106,7 @@ class HstController:
         self.rejected_inputs = 0
         self._last_t = -math.inf
         self._mode: int | None = None
+        self.monitor = PlausibilityMonitor({})
         self.set_params(params if params is not None else ControllerParams())
 
     # -- configuration ------------------------------------------------------------------------
@@ -120,6 +122,7 @@ class HstController:
         self._n_max = params.engine.n_max_rpm * RPM
         self._n_up = params.auto_shift.upshift_engine_speed_rpm * RPM
         self.stage = OutputStage(params.edc, params.d8, params.pwm_driver)
+        self.monitor.ranges = sensor_ranges(self._n_max)
 
     def reset(self) -> None:
         """Back to the start-up state: neutral, gear taken from the next feedback."""
@@ -146,7 +149,14 @@ class HstController:
     ) -> ControllerOutput:
         """One control step. ``operator_lost``: the operator input timed out (the caller gives
         the neutral ``op``): the park brake is applied besides the hold brake; otherwise it is
-        released (normal control)."""
+        released (normal control). ``fb`` is what the sensors read (``sensors.SensorReader``);
+        the plausibility monitor (``sensors.PlausibilityMonitor``) gives the safe output when
+        a sensor has been implausible for its debounce time, latched."""
+        checked, reason = self.monitor.check(t, fb)
+        if checked is None:
+            out = self.safe_output()
+            return replace(out, sensor_fault=reason) if reason else out
+        fb = checked
         try:
             validate_feedback(fb)
         except ValueError:

@@ -72,6 +72,7 @@ class ControllerOutput(ActuatorCommand):
     hold_brake_active: bool = False
     safe_state: bool = False
     shift_event: str = ""
+    sensor_fault: str = ""  # the plausibility monitor tripped: the sensor and why ('' = none)
 
     def command_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``Plant.set_command``: the ``ActuatorCommand`` fields."""
