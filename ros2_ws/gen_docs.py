@@ -83,6 +83,18 @@ def _recorder_table() -> str:
     return SCHEMA.markdown_table()
 
 
+def _fault_catalogue() -> str:
+    from mwm_common.faults import markdown_table
+
+    return markdown_table()
+
+
+def _scenario_fault_keys() -> str:
+    from mwm_cycles.cycles.scenario_faults import markdown_keys
+
+    return markdown_keys()
+
+
 DOCS: list[Doc] = [
     Doc("src/mwm_hst_controller/config/controller.yaml", _controller_yaml),
     Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
@@ -91,6 +103,8 @@ DOCS: list[Doc] = [
     Doc("src/mwm_plant/mwm_plant/config/plant.yaml", _plant_yaml),
     Doc("src/mwm_plant/README.md", _plant_table, "plant_node parameters"),
     Doc("src/mwm_cycles/README.md", _driver_table, "driver_node parameters"),
+    Doc("src/mwm_cycles/README.md", _fault_catalogue, "fault catalogue"),
+    Doc("src/mwm_cycles/README.md", _scenario_fault_keys, "scenario fault keys"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
 ]
 

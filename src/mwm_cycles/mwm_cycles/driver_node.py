@@ -11,6 +11,10 @@ Parameters: ``mwm_cycles.driver_params.SCHEMA`` (``--help`` lists them; all star
 scenario, drive_mode, scenario_set, lockstep, rate_hz, summary_file, final_hold_s,
 stall_timeout_s.
 
+Faults: the scenario's ``faults`` list is evaluated on each state stepped
+(``scenario_faults.FaultSchedule``, as the offline runner does) and sent in
+``work_environment.faults``.
+
 Lockstep: for every machine_state stamped t_k the node publishes work_environment stamped t_k
 first, then operator_input stamped t_k, both computed from that state only. A state with the
 stamp of the last one (the plant asking again) is answered with the same two messages.
@@ -59,8 +63,9 @@ from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import declare
 from mwm_cycles.cycles.metrics import json_safe, summarize
 from mwm_cycles.cycles.operator import DriverStep, ScenarioDriver
-from mwm_cycles.cycles.runner import Recorder
+from mwm_cycles.cycles.runner import Recorder, with_faults
 from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
+from mwm_cycles.cycles.scenario_faults import FaultSchedule
 from mwm_cycles.driver_params import NODE_NAME, SCHEMA, help_text
 from mwm_interfaces.msg import MachineState, OperatorInput, WorkEnvironment
 
@@ -108,6 +113,7 @@ class DriverNode(Node):
         self.driver = ScenarioDriver(
             self.scenario, dt=1.0 / self.rate_hz if not self.lockstep else 0.01
         )
+        self.faults = FaultSchedule(self.scenario.faults)
         self.rec = Recorder()
         self.first: dict[str, Any] | None = None
         self.last: dict[str, Any] | None = None
@@ -185,7 +191,7 @@ class DriverNode(Node):
         if self.first is None:
             self.first = st
         if self.done_t is None:
-            step = self.driver.step(t, st)
+            step = with_faults(self.faults, self.driver.step(t, st), st)
             if step.done:
                 self.done_t = t
                 self.end_state = st
@@ -197,7 +203,7 @@ class DriverNode(Node):
                 self.rec.add(st, step, None)
             self.step = step
         else:
-            self.step = self.driver.step(t, st)  # done: the final input
+            self.step = with_faults(self.faults, self.driver.step(t, st), st)  # the final input
             if t - self.done_t >= self.final_hold_s - 1e-9:
                 self._finish()
         self.last = st

@@ -4,9 +4,12 @@ Per 10 ms tick, in the order of the live graph's lockstep contract (so that a lo
 through the ROS graph gives the same result):
 
 1. read the plant state at t_k;
-2. the scenario driver computes the operator input and the work environment from that state;
+2. the scenario driver computes the operator input and the work environment from that state,
+   the environment with the scenario's faults active then (``scenario_faults.FaultSchedule``);
 3. ``plant.set_environment(env)``;
-4. ``controller.update(t_k, operator input, feedback(state))``;
+4. ``controller.update(t_k, operator input, feedback)``, the feedback what the controller's
+   sensors read in that state under its ``active_faults`` (``SensorReader``, as
+   controller_node);
 5. ``plant.set_command(...)`` with every field of the controller's command (the park brake
    release too, as plant_node applies each ActuatorCommand), ``plant.advance(0.01)``.
 
@@ -22,7 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +35,6 @@ from mwm_common.lockstep import TICK_S, tick_time
 from mwm_hst_controller.control import (
     ControllerParams,
     HstController,
-    PlantFeedback,
     validate_operator,
 )
 from mwm_hst_controller.control.params import (
@@ -40,13 +42,15 @@ from mwm_hst_controller.control.params import (
     params_for_machine,
     params_to_flat,
 )
+from mwm_hst_controller.control.sensors import SensorReader
 from mwm_plant.machine import machine_facts
 from mwm_plant.physics import Plant, load_params
 from mwm_plant.physics.params import SCHEMA as PLANT_SPECS
 
 from .metrics import summarize
-from .operator import ScenarioDriver, StopRecord
+from .operator import DriverStep, ScenarioDriver, StopRecord
 from .scenario import Scenario
+from .scenario_faults import FaultSchedule
 
 DT = TICK_S  # controller / operator period [s] (100 Hz): the lockstep tick
 
@@ -225,7 +229,11 @@ class Recorder:
                 + [f"env_{k}" for k in env]
                 + [f"cmd_{k}" for k in cmd]
                 + [f"ctl_{k}" for k in status]
-                + (["ctl_hold_brake_active", "ctl_direction_change_pending"] if out else [])
+                + (
+                    ["ctl_hold_brake_active", "ctl_direction_change_pending", "ctl_sensor_fault"]
+                    if out
+                    else []
+                )
                 + ["route_s", "segment", "phase", "target_speed"]
             )
         row = [step.t]
@@ -236,7 +244,7 @@ class Recorder:
         row += cmd.values()
         row += status.values()
         if out is not None:
-            row += [out.hold_brake_active, out.direction_change_pending]
+            row += [out.hold_brake_active, out.direction_change_pending, out.sensor_fault]
         row += [step.route_s, step.segment, step.phase, step.target_speed]
         if len(row) != len(self.keys):
             raise RuntimeError("recorder: the row layout changed during the run")
@@ -248,6 +256,12 @@ class Recorder:
             return {}
         cols = zip(*self.rows, strict=True)
         return {k: list(c) for k, c in zip(self.keys, cols, strict=True)}
+
+
+def with_faults(faults: FaultSchedule, step: DriverStep, state: Mapping[str, Any]) -> DriverStep:
+    """The driver's step with the scenario's faults active at its time in its environment."""
+    env = faults.environment(step.t, state, step.env)
+    return step if env is step.env else replace(step, env=env)
 
 
 def run_scenario(
@@ -267,6 +281,8 @@ def run_scenario(
     plant = Plant(plant_values)
     controller = HstController(cfg.controller_params(plant_values))
     driver = ScenarioDriver(scenario, dt=DT)
+    faults = FaultSchedule(scenario.faults)
+    sensors = SensorReader()
     rec = Recorder()
     first: dict[str, Any] | None = None
     last: dict[str, Any] | None = None
@@ -278,7 +294,7 @@ def run_scenario(
         st = plant.state()
         if first is None:
             first = st
-        step = driver.step(t, st)
+        step = with_faults(faults, driver.step(t, st), st)
         if step.done:
             last = st
             if record:
@@ -286,7 +302,7 @@ def run_scenario(
             break
         plant.set_environment(**step.env.as_dict(stamp=False))
         validate_operator(step.op)
-        out = controller.update(t, step.op, PlantFeedback.from_state(st))
+        out = controller.update(t, step.op, sensors.feedback(st))
         plant.set_command(**out.command_kwargs())
         if record:
             rec.add(st, step, out)

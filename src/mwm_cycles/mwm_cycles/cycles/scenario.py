@@ -28,9 +28,11 @@ from typing import Any
 
 import yaml
 
+from mwm_common.faults import ScheduledFault
 from mwm_plant.machine import default_facts
 from mwm_plant.physics import TERRAINS
 
+from .scenario_faults import parse_faults_list
 from .thesis import ThesisRef, lookup
 
 DRIVE_MODES = ("normal", "optimal")
@@ -220,6 +222,7 @@ class Scenario:
     thesis: ThesisRef | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<string>"
+    faults: tuple[ScheduledFault, ...] = ()  # scenario_faults.py
 
     def with_drive_mode(self, mode: str | None) -> Scenario:
         if mode is None or mode == self.drive_mode:
@@ -252,6 +255,7 @@ TOP_KEYS: dict[str, str] = {
     "operator": "operator model settings (see OperatorSettings)",
     "segments": "list of segments (at least one)",
     "events": "list of work events (optional)",
+    "faults": "list of faults by time, path position or trigger (optional; 'Fault injection')",
 }
 
 SEGMENT_KEYS: dict[str, str] = {
@@ -595,6 +599,7 @@ def parse_scenario(
         thesis=thesis,
         parameters=params,
         source=source,
+        faults=parse_faults_list(ctx, top),
     )
 
 
