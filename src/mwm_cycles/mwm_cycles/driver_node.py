@@ -58,7 +58,7 @@ from mwm_common.ros_diagnostics import publish_diagnostics
 from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import declare
 from mwm_cycles.cycles.metrics import json_safe, summarize
-from mwm_cycles.cycles.operator import DriverStep, ScenarioDriver
+from mwm_cycles.cycles.operator import DriverStep, make_driver
 from mwm_cycles.cycles.runner import Recorder
 from mwm_cycles.cycles.scenario import Scenario, ScenarioError, load_scenario, parse_set
 from mwm_cycles.driver_params import NODE_NAME, SCHEMA, help_text
@@ -105,7 +105,7 @@ class DriverNode(Node):
         self.final_hold_s = values["final_hold_s"]
         self.stall_timeout_s = values["stall_timeout_s"]
 
-        self.driver = ScenarioDriver(
+        self.driver = make_driver(
             self.scenario, dt=1.0 / self.rate_hz if not self.lockstep else 0.01
         )
         self.rec = Recorder()

@@ -478,3 +478,13 @@ class ScenarioDriver:
 
     def _work_mode(self, seg: Segment) -> bool:
         return self.mode == 1 and seg.gear != "auto"
+
+
+def make_driver(scenario: Scenario, dt: float = 0.01) -> Any:
+    """The driver of a scenario: a :class:`~.replay.ReplayDriver` for a ``replay:`` scenario,
+    else the operator model (:class:`ScenarioDriver`). Both have ``step``/``status``/``stops``."""
+    if scenario.replay is not None:
+        from .replay import ReplayDriver
+
+        return ReplayDriver(scenario, dt=dt)
+    return ScenarioDriver(scenario, dt=dt)

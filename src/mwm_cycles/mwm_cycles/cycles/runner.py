@@ -45,7 +45,7 @@ from mwm_plant.physics import Plant, load_params
 from mwm_plant.physics.params import SCHEMA as PLANT_SPECS
 
 from .metrics import summarize
-from .operator import ScenarioDriver, StopRecord
+from .operator import StopRecord, make_driver
 from .scenario import Scenario
 
 DT = TICK_S  # controller / operator period [s] (100 Hz): the lockstep tick
@@ -266,7 +266,7 @@ def run_scenario(
     plant_values = cfg.plant_params()
     plant = Plant(plant_values)
     controller = HstController(cfg.controller_params(plant_values))
-    driver = ScenarioDriver(scenario, dt=DT)
+    driver = make_driver(scenario, dt=DT)
     rec = Recorder()
     first: dict[str, Any] | None = None
     last: dict[str, Any] | None = None

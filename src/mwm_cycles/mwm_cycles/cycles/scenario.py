@@ -31,6 +31,8 @@ import yaml
 from mwm_plant.machine import default_facts
 from mwm_plant.physics import TERRAINS
 
+from .expect import Expectation, parse_expect
+from .replay import ReplaySource, parse_replay
 from .thesis import ThesisRef, lookup
 
 DRIVE_MODES = ("normal", "optimal")
@@ -220,6 +222,8 @@ class Scenario:
     thesis: ThesisRef | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<string>"
+    expect: tuple[Expectation, ...] = ()  # the verdicts (expect.py)
+    replay: ReplaySource | None = None  # a recorded drive played back (replay.py)
 
     def with_drive_mode(self, mode: str | None) -> Scenario:
         if mode is None or mode == self.drive_mode:
@@ -252,6 +256,8 @@ TOP_KEYS: dict[str, str] = {
     "operator": "operator model settings (see OperatorSettings)",
     "segments": "list of segments (at least one)",
     "events": "list of work events (optional)",
+    "expect": "list of expectations: the test's verdict on the run (expect.py)",
+    "replay": "{recording: PATH} or {can_log: PATH}: play a recorded drive back (replay.py)",
 }
 
 SEGMENT_KEYS: dict[str, str] = {
@@ -556,6 +562,9 @@ def parse_scenario(
         if "operator" in top
         else OperatorSettings()
     )
+    replay = parse_replay(ctx, top)
+    if "segments" not in top and replay is not None:
+        top["segments"] = replay.segments(top)  # the placeholder that the replay stands in for
     if "segments" not in top:
         raise ctx.fail(top, None, "missing key 'segments' (the list of segments)")
     segs = top["segments"]
@@ -595,6 +604,8 @@ def parse_scenario(
         thesis=thesis,
         parameters=params,
         source=source,
+        expect=parse_expect(ctx, top),
+        replay=replay,
     )
 
 
