@@ -10,7 +10,8 @@ parser enforces.
 Windows (``A`` = the anchor's time, ``E`` = ``until``'s time, else the end of the run; ``for_s``
 shortens the window to ``for_s`` seconds after its start):
 
-* no ``within_s`` / ``seen_within_s``: the condition holds at **every** sample in ``[A, E]``;
+* no ``within_s`` / ``seen_within_s``: the condition holds at **every** sample in ``[A, E]``
+  (``[A, E)`` with ``until``: the anchor's sample is the first after the window);
 * ``within_s: D``: the condition **reaches and stays**: it holds from some time
   ``t1 <= A + D`` on, at every sample up to ``E`` (with ``for_s: F``: up to ``t1 + F``);
 * ``seen_within_s: D``: the condition holds **at some time**: at one sample or more in
@@ -24,9 +25,8 @@ A failure says what was expected, what was seen, and when::
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 from mwm_common.faults import FaultError, parse_fault, parse_faults
@@ -53,7 +53,7 @@ ENTRY_KEYS: dict[str, str] = {
     "for_s": "[s] the window lasts this long (from the anchor, or from when it was reached)",
 }
 CONDITIONS: dict[str, str] = {
-    "within": "{of: X, tol: T}: |signal - X| <= T",
+    "within": "{of: X | start, tol: T}: |signal - X| <= T (start: its value at the window's start)",
     "below": "X: signal < X",
     "above": "X: signal > X",
     "never_above": "X: signal <= X (at every sample of the window)",
@@ -100,6 +100,7 @@ class Expectation:
     kind: str  # a key of CONDITIONS
     signal: str  # '' for status
     value: float = 0.0  # the bound; `of` for within
+    of_start: bool = False  # within: of the signal's value at the window's start
     tol: float = 0.0
     spn: int = 0
     fmi: int = 0
@@ -116,7 +117,7 @@ class Expectation:
     def condition_text(self, standstill: float = 0.03) -> str:
         v = self.value
         return {
-            "within": f"within {self.tol:g} of {v:g}",
+            "within": f"within {self.tol:g} of {'its value at the start' if self.of_start else f'{v:g}'}",
             "below": f"below {v:g}",
             "above": f"above {v:g}",
             "never_above": f"never above {v:g}",
@@ -198,7 +199,10 @@ def _expectation(ctx: _Ctx, d: Any, i: int, columns: set[str]) -> Expectation:
         if not hasattr(w, "where"):
             raise ctx.fail(d, "within", "'within' must be a mapping {of: X, tol: T}")
         ctx.known(w, {"of": "", "tol": ""}, "within")
-        kw["value"] = ctx.number(w, "of", None)
+        if ctx.value(w, "of") == "start":
+            kw["of_start"] = True
+        else:
+            kw["value"] = ctx.number(w, "of", None)
         kw["tol"] = ctx.number(w, "tol", None, 0.0)
     elif kind == "dtc":
         w = d["dtc"]
@@ -240,13 +244,7 @@ def _expectation(ctx: _Ctx, d: Any, i: int, columns: set[str]) -> Expectation:
         **kw,
     )
     label = f"{'|' + signal + '|' if expect.use_abs else signal} {expect.condition_text()}"
-    return _replace_name(expect, ctx.text(d, "name", label.strip()))
-
-
-def _replace_name(e: Expectation, name: str) -> Expectation:
-    from dataclasses import replace
-
-    return replace(e, name=name)
+    return replace(expect, name=ctx.text(d, "name", label.strip()))
 
 
 def parse_expect(ctx: _Ctx, top: Any) -> tuple[Expectation, ...]:
@@ -419,11 +417,18 @@ def evaluate_one(
         stop, s_text = t_last, "the end"
     eps = 1e-9
     xs = _series(e, columns)
-    ok_at = _predicate(e, standstill)
-    cond = e.condition_text(standstill)
-    idx = [i for i, ti in enumerate(t) if a - eps <= ti <= stop + eps]
+    # the window: [A, E] to the end of the run, [A, E) to an `until` anchor (its first sample
+    # is the first without the fault)
+    hi_t = stop - eps if e.until else stop + eps
+    idx = [i for i, ti in enumerate(t) if a - eps <= ti <= hi_t]
     if not idx:
         return Outcome(e, False, f"{sig}: no sample between {a_text} and {s_text}", a, stop)
+    ref = ""
+    if e.of_start:  # the value at the window's start becomes the reference
+        e = replace(e, value=float(xs[idx[0]]), of_start=False)
+        ref = f" (its value at t = {t[idx[0]]:.2f} s)"
+    ok_at = _predicate(e, standstill)
+    cond = e.condition_text(standstill) + ref
     if e.seen_within_s is not None:
         d = e.seen_within_s
         hi = min(a + d, stop)

@@ -1,0 +1,12 @@
+# Fault suite: EDC coil B open circuit.
+# Driving forward coil B carries no current anyway: its open circuit changes nothing; the
+# machine keeps driving (above 0.5 m/s for the 3 s of the drive) and stops normally.
+name: coil_edc_b_open
+extends: drive.yaml
+title: "EDC coil B open circuit"
+faults:
+  - {name: the fault, fault: edc_b.open, from_s: 2}
+expect:
+  - {name: keeps driving, signal: velocity, above: 0.5, after: edc_b.open, for_s: 2.5}
+  - {name: swashplate stays forward, signal: pump_displacement_ratio, never_below: 0}
+  - {name: stops at the end, at_rest: true, after: edc_b.open, within_s: 6}

@@ -1,0 +1,21 @@
+# Fault suite: engine speed sensor noise.
+# White noise of 10 rad/s (95 1/min, standard deviation) on the reading: plausible, so the controller drives on.
+name: sensor_engine_speed_noise
+extends: drive.yaml
+title: "engine speed sensor noise"
+description: "engine_speed.noise=10.0 from t = 2 s while driving at 1.07 m/s."
+faults:
+  - {name: the fault, fault: engine_speed.noise, value: 10.0, from_s: 2}
+expect:
+  # A plausible (wrong) reading: the built-in controller cannot tell it from a true one and
+  # drives on (no safe state); the machine stays controllable: it keeps driving through the
+  # 3 s of the drive after the fault (above 0.5 m/s for 2.5 s), the park brake stays released,
+  # no wheel spins (|slip| <= 0.15, the issue's bound) and the run completes (no stall).
+  - {name: keeps driving, signal: velocity, above: 0.5, after: engine_speed.noise, for_s: 2.5}
+  - name: park brake stays released
+    signal: cmd_park_brake_release
+    equals: true
+    after: engine_speed.noise
+    for_s: 2.5
+  - {name: no front wheel spin, signal: front_slip, abs: true, never_above: 0.15}
+  - {name: no rear wheel spin, signal: rear_slip, abs: true, never_above: 0.15}
