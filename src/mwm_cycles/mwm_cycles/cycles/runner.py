@@ -48,7 +48,7 @@ from mwm_plant.physics import Plant, load_params
 from mwm_plant.physics.params import SCHEMA as PLANT_SPECS
 
 from .metrics import summarize
-from .operator import DriverStep, ScenarioDriver, StopRecord
+from .operator import DriverStep, StopRecord, make_driver
 from .scenario import Scenario
 from .scenario_faults import FaultSchedule
 
@@ -280,7 +280,7 @@ def run_scenario(
     plant_values = cfg.plant_params()
     plant = Plant(plant_values)
     controller = HstController(cfg.controller_params(plant_values))
-    driver = ScenarioDriver(scenario, dt=DT)
+    driver = make_driver(scenario, dt=DT)
     faults = FaultSchedule(scenario.faults)
     sensors = SensorReader()
     rec = Recorder()

@@ -32,6 +32,8 @@ from mwm_common.faults import ScheduledFault
 from mwm_plant.machine import default_facts
 from mwm_plant.physics import TERRAINS
 
+from .expect import Expectation, parse_expect
+from .replay import ReplaySource, parse_replay
 from .scenario_faults import parse_faults_list
 from .thesis import ThesisRef, lookup
 
@@ -223,6 +225,8 @@ class Scenario:
     parameters: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<string>"
     faults: tuple[ScheduledFault, ...] = ()  # scenario_faults.py
+    expect: tuple[Expectation, ...] = ()  # the verdicts (expect.py)
+    replay: ReplaySource | None = None  # a recorded drive played back (replay.py)
 
     def with_drive_mode(self, mode: str | None) -> Scenario:
         if mode is None or mode == self.drive_mode:
@@ -256,6 +260,8 @@ TOP_KEYS: dict[str, str] = {
     "segments": "list of segments (at least one)",
     "events": "list of work events (optional)",
     "faults": "list of faults by time, path position or trigger (optional; 'Fault injection')",
+    "expect": "list of expectations: the test's verdict on the run (expect.py)",
+    "replay": "{recording: PATH} or {can_log: PATH}: play a recorded drive back (replay.py)",
 }
 
 SEGMENT_KEYS: dict[str, str] = {
@@ -560,6 +566,9 @@ def parse_scenario(
         if "operator" in top
         else OperatorSettings()
     )
+    replay = parse_replay(ctx, top)
+    if "segments" not in top and replay is not None:
+        top["segments"] = replay.segments(top)  # the placeholder that the replay stands in for
     if "segments" not in top:
         raise ctx.fail(top, None, "missing key 'segments' (the list of segments)")
     segs = top["segments"]
@@ -600,6 +609,8 @@ def parse_scenario(
         parameters=params,
         source=source,
         faults=parse_faults_list(ctx, top),
+        expect=parse_expect(ctx, top),
+        replay=replay,
     )
 
 
