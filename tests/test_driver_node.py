@@ -71,6 +71,43 @@ def test_lockstep_equals_offline(
     assert live["energy_kj"] == off["energy_kj"]
 
 
+FAULTY = """extends: kick_down
+name: kick_down_faulty
+faults:
+  - {fault: d8.short, from_s: 4, to_s: 6}
+  - {fault: leakage.factor, value: 200, from_m: 3}
+  - {fault: engine_speed.noise, value: 5, when: {signal: velocity, above: 0.5}}
+"""
+
+
+@pytest.mark.ros_graph
+@pytest.mark.timeout(300)
+def test_scenario_faults_lockstep_equal_offline(
+    procs: ProcessGroup, workspace: Workspace, tmp_path: Path
+) -> None:
+    """Faults by time (a coil), path (leakage) and trigger (engine speed sensor noise, which
+    the controller reads): the live graph applies them at the same ticks as the offline run,
+    equal to the last bit."""
+    path = tmp_path / "kick_down_faulty.yaml"
+    path.write_text(FAULTY, encoding="utf-8")
+    summary = tmp_path / "summary.json"
+    assert start_graph(procs, workspace, str(path), "optimal", summary, lockstep=True) == 0
+    live = json.loads(summary.read_text())
+    res = run_scenario(load_scenario(path), "optimal")
+    off = res.summary
+    assert live["status"] == "completed"
+    assert set(res.columns["active_faults"]) >= {
+        "engine_speed.noise=5;d8.short;leakage.factor=200",
+        "engine_speed.noise=5;leakage.factor=200",
+    }
+    for k in KEYS:
+        assert live[k] == off[k], k
+    assert live["energy_kj"] == off["energy_kj"]
+    # the faults cost distance: a leak of 200 x the rated one halves the speed
+    plain = run_scenario(load_scenario("kick_down"), "optimal").summary
+    assert off["distance_m"] < 0.5 * plain["distance_m"]
+
+
 @pytest.mark.ros_graph
 @pytest.mark.timeout(120)
 def test_answers_each_state_and_repeats_alike(
