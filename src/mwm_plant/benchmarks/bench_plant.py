@@ -7,7 +7,9 @@ Prints (targets of issue #3): the cost of one 1 ms step and the real-time factor
 300 s machine-time run of one machine on one core (target >= 100x), the Python overhead of
 Plant.advance(0.01) as the plant node calls it every 10 ms tick, and the batch mode
 (many parameter variants at once, numba-parallel over the rows; target >= 1e6
-machine-steps/s on this 2-core machine). Compilation is excluded (done once, cached).
+machine-steps/s on this 2-core machine), and the fault-injection overhead on the plant tick
+(advance(0.01) + state() with no fault, one and every physical fault active, side by side).
+Compilation is excluded (done once, cached).
 """
 
 from __future__ import annotations
@@ -54,6 +56,40 @@ def drive_cycle(pl: Plant, seconds: float) -> float:
     return time.perf_counter() - t0
 
 
+# every physical fault at once (engine.stall left out: it would stop the machine, a different
+# operating point; its cost is that of any fault set)
+ALL_PHYSICAL = (
+    "edc_a.short;edc_b.open;d8.open;pump_servo.stuck;motor_servo.stuck;leakage.factor=5;"
+    "relief.drift=-1e7;charge.lost=0.5;engine.derate=50"
+)
+FAULT_SETS = (("no fault", ""), ("1 fault", "leakage.factor=5"), ("all physical", ALL_PHYSICAL))
+
+
+def fault_overhead(params: dict[str, float], ticks: int = 1000, rounds: int = 5) -> None:
+    """The plant node's tick (advance(0.01) + state()) with 0, 1 and all physical faults:
+    interleaved rounds, the best of each (the least disturbed by other load)."""
+    plants = {}
+    for name, faults in FAULT_SETS:
+        pl = Plant(params)
+        pl.set_command(pump_current_a=0.7, engine_speed_request=2000 * RPM, gear_request=1)
+        pl.set_environment(faults=faults)
+        pl.advance(0.5)
+        plants[name] = pl
+    best = dict.fromkeys(plants, math.inf)
+    for _ in range(rounds):
+        for name, pl in plants.items():
+            t0 = time.perf_counter()
+            for _ in range(ticks):
+                pl.advance(0.01)
+                pl.state()
+            best[name] = min(best[name], (time.perf_counter() - t0) / ticks)
+    base = best["no fault"]
+    cells = ", ".join(
+        f"{name} {us * 1e6:.1f} us ({(us - base) * 1e6:+.1f})" for name, us in best.items()
+    )
+    print(f"  fault injection, plant tick advance(0.01) + state(): {cells}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=300.0, help="machine time of the run [s]")
@@ -90,6 +126,8 @@ def main() -> None:
         f"  plant node tick: advance(0.01) {((t1 - t0) / n) * 1e6:.1f} us, "
         f"state() {((t2 - t1) / n) * 1e6:.1f} us (of a 10 ms period)"
     )
+
+    fault_overhead(params)
 
     # batch: parameter variants (mass and PCOR setting vary), all driving
     nb = a.batch
