@@ -222,7 +222,7 @@ class TestBridgeOnBus:
                 peer.send(can.Message(arbitration_id=fid, data=data, is_extended_id=True))
                 assert wait_for(lambda: any(c.pump_current_b > 0.6 for _, c in b.commands))
                 peer.send(can.Message(arbitration_id=0x0CEF0327, data=b"\x01\x02"))  # bad DLC
-                peer.send(can.Message(arbitration_id=0x18FECA11, data=bytes(8)))  # unknown PGN
+                peer.send(can.Message(arbitration_id=0x18FEE511, data=bytes(8)))  # unknown PGN
                 assert wait_for(lambda: b.bridge.dispatcher.errors["bad_dlc"] == 1)
                 assert wait_for(lambda: b.bridge.dispatcher.errors["unknown_pgn"] == 1)
         finally:

@@ -169,7 +169,7 @@ def test_range_checks(codec: J1939Codec) -> None:
 
 def test_decode_errors(codec: J1939Codec) -> None:
     with pytest.raises(UnknownPgn):
-        codec.decode(0x18FECA00, bytes(8))  # DM1: not in the DBC
+        codec.decode(0x18FEE500, bytes(8))  # engine hours: not in the DBC
     with pytest.raises(BadDlc):
         codec.decode(0x0CF00400, bytes(7))
     with pytest.raises(NotJ1939):
@@ -186,6 +186,8 @@ def test_round_trip_every_signal(codec: J1939Codec) -> None:
     """Every signal of every message: min, max and two interior values survive encode/decode
     within half a bit; not available survives as not available."""
     for name, spec in codec.messages.items():
+        if spec.message.is_multiplexed():
+            continue  # TP.CM: packed by tp.py, its DBC layout is checked in test_tp.py
         dest = None if spec.default_destination is None else 0x03
         for sname, sig in spec.signals.items():
             for v in _samples(sig.minimum, sig.maximum):

@@ -563,12 +563,12 @@ def test_requests_answered_and_nacked(codec: J1939Codec) -> None:
     assert len(h.frames("AC")) == n_ac + 3
     h.rx("RQST", {"RequestedPGN": 0xEE00}, dest=0x03)
     assert h.frames("AC")[-1].arbitration_id & 0xFF == 0x03
-    h.rx("RQST", {"RequestedPGN": 0xFECA}, dest=0x00)  # DM1 to the engine: NACK
+    h.rx("RQST", {"RequestedPGN": 0xFEE5}, dest=0x00)  # engine hours (not sent): NACK
     ack = h.frames("ACKM")
     assert len(ack) == 1 and ack[0].arbitration_id == 0x18E8FF00
     v = codec.decode(ack[0].arbitration_id, ack[0].data).values
-    assert (v["AckControl"], v["AckAddress"], v["AckPGN"]) == (1, 0x27, 0xFECA)
-    h.rx("RQST", {"RequestedPGN": 0xFECA}, dest=0xFF)  # global: no NACK
+    assert (v["AckControl"], v["AckAddress"], v["AckPGN"]) == (1, 0x27, 0xFEE5)
+    h.rx("RQST", {"RequestedPGN": 0xFEE5}, dest=0xFF)  # global: no NACK
     assert len(h.frames("ACKM")) == 1
     h.rx("RQST", {"RequestedPGN": 0xF004}, dest=0x10)  # to somebody else: ignored
     assert len(h.frames("EEC1")) == n_eec1 + 2

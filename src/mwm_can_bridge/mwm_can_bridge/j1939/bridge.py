@@ -40,6 +40,7 @@ from .address_claim import AddressClaimer, ClaimAction, ClaimState, Name
 from .busload import BusLoadMeter
 from .codec import DecodedMessage, J1939Codec, Value
 from .dispatcher import RxDispatcher, valid_id
+from .dm import DiagnosticService
 from .ids import GLOBAL_ADDRESS, PGN_ADDRESS_CLAIMED, PGN_REQUEST
 from .mapping import Command, OperatorState, PlantState
 from .scheduler import TxScheduler
@@ -200,6 +201,8 @@ class J1939Bridge:
         self.commands_published = 0
         self.started = False
         self._outputs: list[Command] = []
+        # diagnostics hook: DTC monitor, DM1/DM2/DM11 and the transport protocol (dm.py)
+        self.dm = DiagnosticService(self, config.mode is Mode.MIRROR)
 
     # -- set-up ------------------------------------------------------------------------
     def _register_routes(self) -> None:
@@ -256,6 +259,7 @@ class J1939Bridge:
     def update_plant(self, state: PlantState, now: float) -> None:
         with self._lock:
             self.plant, self.plant_time = state, now
+            self.dm.update_plant(state, now)  # diagnostics hook
 
     def update_operator(self, op: OperatorState, now: float) -> None:
         with self._lock:
@@ -284,7 +288,8 @@ class J1939Bridge:
                     c.owns(sa) for c in self.claimers.values()
                 ):
                     self.events["address_conflict"] += 1
-            self.dispatcher.dispatch(frame, now)
+            if not self.dm.handle_frame(frame, now):  # diagnostics hook: TP.CM / TP.DT
+                self.dispatcher.dispatch(frame, now)
             self._flush_claims(now)
             self._outputs = []
         for cmd in outputs:
@@ -308,6 +313,8 @@ class J1939Bridge:
         pgn = int(msg.raw["RequestedPGN"])
         dest = GLOBAL_ADDRESS if msg.destination is None else msg.destination
         self.events["requests"] += 1
+        if self.dm.on_request(pgn, msg.source, dest, now):  # diagnostics hook: DM1/DM2/DM11
+            return
         for node, c in self.claimers.items():
             if dest != GLOBAL_ADDRESS and not c.owns(dest):
                 continue
@@ -523,6 +530,7 @@ class J1939Bridge:
                     if self.mirror_time is None or now - self.mirror_time > self._mirror_timeout():
                         continue  # controller silent: the mirrored ECU is silent too
                 self._transmit(name, entry.node, self._values_for(name, now), now)
+            self.dm.poll(now)  # diagnostics hook: DM1 schedule, TP sessions
             if self.cfg.mode is Mode.ECU:
                 for name, r in self.rxcmd.items():
                     if not r.timed_out and not self._fresh(name, now):
@@ -550,6 +558,9 @@ class J1939Bridge:
         if nd is not None:
             times.append(nd)
         times.extend(a.at for a in self._pending_claims)
+        dm_wake = self.dm.next_wake()  # diagnostics hook
+        if dm_wake is not None:
+            times.append(dm_wake)
         for c in self.claimers.values():
             if c.state is ClaimState.CLAIMING:
                 times.append(c.claim_time + 0.25)
