@@ -59,6 +59,12 @@ def _bridge_table() -> str:
     return SCHEMA.markdown_table()
 
 
+def _dtc_table() -> str:
+    from mwm_can_bridge.j1939.dtc import markdown_table
+
+    return markdown_table()
+
+
 def _plant_yaml() -> str:
     from mwm_plant.physics.params import to_yaml
 
@@ -88,6 +94,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
     Doc("src/mwm_can_bridge/config/can_bridge.yaml", _bridge_yaml),
     Doc("src/mwm_can_bridge/README.md", _bridge_table, "can_bridge_node parameters"),
+    Doc("src/mwm_can_bridge/README.md", _dtc_table, "DTC table"),
     Doc("src/mwm_plant/mwm_plant/config/plant.yaml", _plant_yaml),
     Doc("src/mwm_plant/README.md", _plant_table, "plant_node parameters"),
     Doc("src/mwm_cycles/README.md", _driver_table, "driver_node parameters"),

@@ -207,14 +207,17 @@ class DiagnosticService:
             c = self.b.claimers[ca]
             if not c.can_transmit(now):
                 continue
-            due = now >= self.next_dm1[ca] or (
-                ca in self.pending and now >= self.last_dm1[ca] + DM1_MIN_GAP
-            )
+            eps = 1e-9
+            periodic = now >= self.next_dm1[ca] - eps
+            due = periodic or (ca in self.pending and now >= self.last_dm1[ca] + DM1_MIN_GAP - eps)
             if not due or self.tp.busy(c.address, None):
                 continue  # a DM1 by BAM still running: the next one waits for its end
             if self._send_dm("DM1", ca, None, now):
                 self.last_dm1[ca] = now
-                self.next_dm1[ca] = now + DM1_PERIOD
+                # every 1 s on the schedule; an on-change DM1 restarts the second
+                # (a DM1 more than 100 ms late, the first or after a BAM, restarts it too)
+                on_time = periodic and now - self.next_dm1[ca] < DM1_MIN_GAP
+                self.next_dm1[ca] = (self.next_dm1[ca] if on_time else now) + DM1_PERIOD
                 self.pending.discard(ca)
 
     def next_wake(self) -> float | None:

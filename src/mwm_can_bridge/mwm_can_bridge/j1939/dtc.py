@@ -54,6 +54,7 @@ class DtcFacts:
 
 
 CHARGE_LOW_SHARE = 0.6  # low charge pressure: the low loop side below 60 % of the setting
+ERRATIC_WINDOW = 0.2  # s: a lost reading keeps the "erratic" condition this long
 ENGINE_RUNNING_SHARE = 0.5  # the engine counts as running above half its idle speed
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 
@@ -82,6 +83,7 @@ class Inputs:
     readings: dict[str, float]  # MachineState field -> what its sensor reads (NaN: no value)
     status: dict[str, str]  # field -> "error" / "not_available" for readings without a value
     faults: frozenset[str]  # keys of the active faults ("edc_a.open", ...)
+    recent_errors: frozenset[str]  # fields with a lost reading within ERRATIC_WINDOW
     facts: DtcFacts
 
 
@@ -106,8 +108,12 @@ class DtcDef:
     # by it (it drives the coils), "no" not by it
 
 
-def _sensor_fault(fld: str, status: str) -> Condition:
-    return lambda i: i.status.get(fld) == status
+def _no_data(fld: str) -> Condition:
+    return lambda i: i.status.get(fld) == "not_available"
+
+
+def _erratic(fld: str) -> Condition:
+    return lambda i: fld in i.recent_errors
 
 
 def _coil(key: str) -> Condition:
@@ -158,7 +164,7 @@ def _table() -> tuple[DtcDef, ...]:
             0.1,
             1.0,
             "Engine Speed (J1939 SPN 190)",
-            "engine speed reading above `engine.overspeed_rpm` of the plant (2800 1/min)",
+            "engine speed reading above `engine.overspeed_rpm` of the plant ({overspeed:g} 1/min)",
             _overspeed,
             mirror="no",
         )
@@ -175,8 +181,9 @@ def _table() -> tuple[DtcDef, ...]:
                 0.5,
                 1.0,
                 what,
-                f"readings lost: fault `{sensor}.dropout` (FMI 2 erratic, intermittent)",
-                _sensor_fault(fld, "error"),
+                f"a reading lost (fault `{sensor}.dropout`) within the last "
+                f"{ERRATIC_WINDOW:g} s (FMI 2 erratic, intermittent)",
+                _erratic(fld),
             )
         )
         out.append(
@@ -191,7 +198,7 @@ def _table() -> tuple[DtcDef, ...]:
                 what,
                 f"the sensor reads not available: fault `{sensor}.not_available` "
                 "(FMI 12 bad intelligent device)",
-                _sensor_fault(fld, "not_available"),
+                _no_data(fld),
             )
         )
     for coil, spn, lamp, what in _COILS:
@@ -225,7 +232,8 @@ def _table() -> tuple[DtcDef, ...]:
             1.0,
             "proprietary: HST charge pressure",
             "engine running (engine speed reading above half the idle speed) and the lower loop "
-            "pressure reading below 60 % of `hst.charge_pressure_bar` (25 bar: 15 bar) "
+            "pressure reading below {share:g} % of `hst.charge_pressure_bar` ({charge:g} bar: "
+            "{low:g} bar) "
             "(FMI 1 below normal, most severe)",
             _charge_low,
         )
@@ -240,7 +248,7 @@ def _table() -> tuple[DtcDef, ...]:
             2.0,
             0.5,
             "proprietary: HST high-pressure relief valve",
-            "a relief valve open (MachineState `relief_valve_open`) for more than 2 s "
+            "a relief valve open (MachineState `relief_valve_open`) longer than the on debounce "
             "(FMI 16 above normal, moderately severe)",
             _relief_open,
         )
@@ -305,6 +313,7 @@ class DtcMonitor:
             for ca in reporters(d, mirror):
                 self.entries.setdefault(ca, []).append(_Entry(d))
         self._sensors = SensorFaults()
+        self._last_error: dict[str, float] = {}
         self.changes = 0  # DTC state changes since start
         self.time: float | None = None  # machine time of the last update
         self.stamp_ns = 0  # stamp of the last state
@@ -322,7 +331,13 @@ class DtcMonitor:
         text = state.active_faults
         readings, status = self._sensors.apply(text, values, int(round(t * 1000.0)))
         keys = frozenset(f.key for f in parse_faults(text)) if text else frozenset()
-        inp = Inputs(state, readings, status, keys, self.facts)
+        for fld, why in status.items():
+            if why == "error":
+                self._last_error[fld] = t
+        recent = frozenset(
+            f for f, te in self._last_error.items() if 0.0 <= t - te <= ERRATIC_WINDOW + 1e-9
+        )
+        inp = Inputs(state, readings, status, keys, recent, self.facts)
         changed = False
         cache: dict[str, bool] = {}
         for entries in self.entries.values():
@@ -414,9 +429,16 @@ def markdown_table() -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     mirror_doc = {"also": "also HST controller 0x27", "moves": "HST controller 0x27", "no": "same"}
+    f = default_facts()
+    facts = {
+        "overspeed": f.overspeed_rpm,
+        "charge": f.charge_pressure_pa / 1e5,
+        "low": f.charge_low_pa / 1e5,
+        "share": 100 * CHARGE_LOW_SHARE,
+    }
     for d in DTC_TABLE:
         rows.append(
             f"| {d.ca} | {mirror_doc[d.mirror]} | {d.spn} | {d.fmi} | {d.lamp} | "
-            f"{d.on:g} s / {d.off:g} s | {d.what} | {d.condition_doc} |"
+            f"{d.on:g} s / {d.off:g} s | {d.what} | {d.condition_doc.format(**facts)} |"
         )
     return "\n".join(rows)

@@ -186,21 +186,24 @@ class Transport:
             self.events["tp_tx_refused"] += 1
             return False
         n = packets_for(len(data))
-        if dest == GLOBAL_ADDRESS:
-            s = _Session(_S.BAM, pgn, source, dest, bytearray(data), len(data), n, 0.0, done=done)
-            s.deadline = now + self.cfg.bam_interval
-            if not self._cm(source, dest, cm_bam(len(data), n, pgn)):
-                return False
-            self.events["tp_bam_sent"] += 1
-        else:
-            s = _Session(
-                _S.WAIT_CTS, pgn, source, dest, bytearray(data), len(data), n, now + self.cfg.t3
-            )
-            s.done = done
-            if not self._cm(source, dest, cm_rts(len(data), n, 0xFF, pgn)):
-                return False
-            self.events["tp_rts_sent"] += 1
-        self.tx[(source, dest)] = s
+        bam = dest == GLOBAL_ADDRESS
+        s = _Session(
+            _S.BAM if bam else _S.WAIT_CTS,
+            pgn,
+            source,
+            dest,
+            bytearray(data),
+            len(data),
+            n,
+            now + (self.cfg.bam_interval if bam else self.cfg.t3),
+            done=done,
+        )
+        self.tx[(source, dest)] = s  # before the first frame: its answer may come at once
+        first = cm_bam(len(data), n, pgn) if bam else cm_rts(len(data), n, 0xFF, pgn)
+        if not self._cm(source, dest, first):
+            self.tx.pop((source, dest), None)
+            return False
+        self.events["tp_bam_sent" if bam else "tp_rts_sent"] += 1
         return True
 
     # -- frames --------------------------------------------------------------------------
@@ -343,7 +346,7 @@ class Transport:
     def poll(self, now: float) -> None:
         for key, s in list(self.tx.items()):
             if s.state is _S.BAM:
-                while s.deadline <= now and s.next_seq <= s.packets:
+                while s.deadline <= now + 1e-9 and s.next_seq <= s.packets:
                     self._dt(s.source, s.destination, dt_packet(bytes(s.data), s.next_seq))
                     s.next_seq += 1
                     s.deadline += self.cfg.bam_interval
