@@ -14,6 +14,7 @@ TOPICS: dict[str, str] = {
     "work_environment": messages.WorkEnvironment.ros_type(),
     "controller_status": messages.ControllerStatus.ros_type(),
     "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    "dtc": "diagnostic_msgs/msg/DiagnosticArray",  # the CAN bridge's active DTCs
     "/clock": "rosgraph_msgs/msg/Clock",
 }
 """The topics the recorder knows (relative names resolve in the node's namespace): type."""

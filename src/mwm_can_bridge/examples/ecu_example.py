@@ -18,6 +18,15 @@ Every 0.1 s it prints a JSON line with what it reads; at the end of each phase a
 line; ``READY`` once its address is claimed and ``DONE`` at the end (then it exits, so its
 command frames stop: the bridge must then put the pump in neutral).
 
+Diagnostics (README "Transport protocol" and "Diagnostics"; DBC messages DM1, DM2, ACKM):
+
+4. it reads DM1 of every source, single frames and TP.CM_BAM + TP.DT (reassembled), and prints
+   a ``{"kind": "dm1", ...}`` line whenever a source's DTC list or lamps change;
+5. phase ``dm2`` requests DM2 from each ``--diag-addresses`` address at its start (answered in
+   one frame, or by RTS/CTS: it sends the CTS and the EndOfMsgAck) and prints ``"kind": "dm2"``;
+6. phase ``dm11`` sends a Request for DM11 (PGN 65235) to each of them and prints the
+   Acknowledgment as ``"kind": "ack"``. In both phases, and in ``diag``, it commands 0 mA.
+
     python ecu_example.py --interface remote --channel ws://127.0.0.1:54701/ \\
         --dbc mwm_j1939.dbc --profile forward:4,reverse:4,stop:3
 """
@@ -44,6 +53,8 @@ class Ecu:
         self.db = cantools.database.load_file(args.dbc)
         self.by_pgn = {pgn_of(m.frame_id): m for m in self.db.messages}
         self.by_name = {m.name: m for m in self.db.messages}
+        self.dm_pgns = {pgn_of(self.by_name[n].frame_id) for n in ("DM1", "DM2")}
+        self.diag_addresses = [int(a, 0) for a in args.diag_addresses.split(",") if a]
         self.sa = args.address
         self.name = int(args.name, 0)
         self.bus = can.Bus(interface=args.interface or None, channel=args.channel or None)
@@ -51,6 +62,9 @@ class Ecu:
         self.rx: dict[str, int] = {}
         self.claimed = False
         self.lost = False
+        self.t0 = time.monotonic()
+        self.dm1: dict[int, object] = {}  # source -> last printed (lamps, dtcs)
+        self.tp_rx: dict[tuple[int, int], dict[str, object]] = {}  # (source, dest) -> session
 
     # -- frames -----------------------------------------------------------------------
     def frame_id(self, name: str, dest: int | None = None) -> int:
@@ -80,8 +94,80 @@ class Ecu:
         data = self.name.to_bytes(8, "little")
         self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=True))
 
+    # -- diagnostics: TP and DM1/DM2 (README "Transport protocol", "Diagnostics") ----------
+    def send_raw(self, pgn: int, dest: int, data: bytes, priority: int = 7) -> None:
+        fid = (priority << 26) | ((pgn >> 8) & 0x3FF) << 16 | dest << 8 | self.sa
+        self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=True))
+
+    def request(self, pgn: int, dest: int) -> None:
+        self.send("RQST", {"RequestedPGN": pgn}, dest=dest)
+
+    def decode_dm(self, name: str, data: bytes) -> tuple[dict[str, int], list[list[int]]]:
+        """Lamps and [SPN, FMI, OC] of DM1/DM2 data: each 4-byte DTC decoded with the DBC's
+        DM1 layout (two lamp bytes + DTC + FF FF)."""
+        m = self.by_name[name]
+        lamps: dict[str, int] = {}
+        dtcs = []
+        n = 1 if len(data) <= 8 else (len(data) - 2) // 4
+        for k in range(n):
+            frame = data[:2] + data[2 + 4 * k : 6 + 4 * k] + b"\xff\xff"
+            v = m.decode(frame, decode_choices=False, scaling=False)
+            lamps = {
+                "MIL": int(v["MalfunctionIndicatorLampStatus"]),
+                "RSL": int(v["RedStopLampStatus"]),
+                "AWL": int(v["AmberWarningLampStatus"]),
+                "PL": int(v["ProtectLampStatus"]),
+            }
+            spn = int(v["DTC1_SPN"]) | int(v["DTC1_SPNHigh"]) << 16
+            fmi, oc = int(v["DTC1_FMI"]), int(v["DTC1_OccurrenceCount"])
+            if (spn, fmi, oc) != (0, 0, 0):  # 00 00 00 00 = no fault
+                dtcs.append([spn, fmi, oc])
+        return lamps, dtcs
+
+    def on_dm(self, pgn: int, source: int, data: bytes, via: str) -> None:
+        name = "DM1" if pgn == pgn_of(self.by_name["DM1"].frame_id) else "DM2"
+        lamps, dtcs = self.decode_dm(name, data)
+        if name == "DM1" and self.dm1.get(source) == (lamps, dtcs):
+            return
+        if name == "DM1":
+            self.dm1[source] = (lamps, dtcs)
+        line = {"kind": name.lower(), "t": round(time.monotonic() - self.t0, 3)}
+        line.update({"source": source, "via": via, "lamps": lamps, "dtcs": dtcs})
+        print(json.dumps(line), flush=True)
+
+    def on_tp(self, msg: can.Message) -> None:
+        fid, d = msg.arbitration_id, bytes(msg.data)
+        pf, dest, src = (fid >> 16) & 0xFF, (fid >> 8) & 0xFF, fid & 0xFF
+        if len(d) < 8 or dest not in (0xFF, self.sa):
+            return
+        if pf == 0xEC:  # TP.CM
+            size, pgn = int.from_bytes(d[1:3], "little"), int.from_bytes(d[5:8], "little")
+            if d[0] in (16, 32):  # RTS / BAM: a new session
+                self.tp_rx[(src, dest)] = {"pgn": pgn, "size": size, "n": d[3], "data": b""}
+                if d[0] == 16:  # clear to send all packets from number 1
+                    self.send_raw(0xEC00, src, bytes([17, d[3], 1, 0xFF, 0xFF]) + d[5:8])
+            elif d[0] == 255:
+                self.tp_rx.pop((src, dest), None)
+            return
+        s = self.tp_rx.get((src, dest))  # TP.DT
+        if s is None:
+            return
+        data = bytes(s["data"]) + d[1:8]  # type: ignore[arg-type]
+        s["data"] = data
+        if d[0] == s["n"]:
+            del self.tp_rx[(src, dest)]
+            size, pgn = int(s["size"]), int(s["pgn"])  # type: ignore[call-overload]
+            if dest == self.sa:  # End of message acknowledgment
+                eoma = bytes([19]) + size.to_bytes(2, "little") + bytes([d[0], 0xFF])
+                self.send_raw(0xEC00, src, eoma + pgn.to_bytes(3, "little"))
+            if pgn in self.dm_pgns:
+                self.on_dm(pgn, src, data[:size], "bam" if dest == 0xFF else "rts/cts")
+
     def handle(self, msg: can.Message) -> None:
         if not msg.is_extended_id or msg.is_error_frame:
+            return
+        if (msg.arbitration_id >> 16) & 0xFF in (0xEC, 0xEB):
+            self.on_tp(msg)
             return
         pgn = pgn_of(msg.arbitration_id)
         m = self.by_pgn.get(pgn)
@@ -96,6 +182,17 @@ class Ecu:
                     self.send_claim(source=254)  # cannot claim
                 else:
                     self.send_claim()  # defend
+            return
+        if m.name in ("DM1", "DM2"):
+            self.on_dm(pgn, msg.arbitration_id & 0xFF, bytes(msg.data), "single")
+            return
+        if m.name == "ACKM" and (msg.arbitration_id & 0xFF) in self.diag_addresses:
+            v = m.decode(bytes(msg.data[:8]), decode_choices=False)
+            if v["AckAddress"] == self.sa:
+                line = {"kind": "ack", "t": round(time.monotonic() - self.t0, 3)}
+                line.update({"source": msg.arbitration_id & 0xFF, "control": v["AckControl"]})
+                line["pgn"] = v["AckPGN"]
+                print(json.dumps(line), flush=True)
             return
         if m.name == "RQST":
             requested = int.from_bytes(bytes(msg.data[:3]), "little")
@@ -161,6 +258,9 @@ class Ecu:
         next_fast = next_slow = next_report = time.monotonic()
         for phase, secs in phases:
             end = time.monotonic() + secs
+            for dest in self.diag_addresses if phase in ("dm2", "dm11") else []:
+                pgn = "DM2" if phase == "dm2" else "DM11"
+                self.request(pgn_of(self.by_name[pgn].frame_id), dest)
             edc_a = a.edc_ma if phase == "forward" else 0.0
             edc_b = a.edc_ma if phase == "reverse" else 0.0
             brake = a.brake_nm if phase == "stop" else 0.0
@@ -214,6 +314,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--edc-ma", type=float, default=750.0, help="EDC current when driving")
     ap.add_argument("--d8-ma", type=float, default=320.0, help="D8 current (320 = max displ.)")
     ap.add_argument("--brake-nm", type=float, default=3000.0, help="brake torque per axle, stop")
+    ap.add_argument("--diag-addresses", default="0x00,0x03", help="CAs asked in phases dm2 / dm11")
     args = ap.parse_args(argv)
     return Ecu(args).run()
 

@@ -17,6 +17,7 @@ import sys
 import time
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -25,14 +26,16 @@ from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.bridge import J1939Bridge, Mode
 from mwm_can_bridge.j1939.bus import ResilientBus, make_bus_factory
 from mwm_can_bridge.j1939.codec import J1939Codec
+from mwm_can_bridge.j1939.dm import dtc_statuses
 from mwm_can_bridge.j1939.mapping import Command, OperatorState, PlantState
 from mwm_can_bridge.j1939.runner import BridgeRunner
 from mwm_can_bridge.params import SCHEMA, USAGE, settings_from
 from mwm_common.counters import SequenceGaps
 from mwm_common.diagnostics import OK, WARN, LossReport, Status, topic_counts
 from mwm_common.errors import UserError
+from mwm_common.lockstep import ns_to_sec_nsec
 from mwm_common.node_main import check_declared, counting, one_line, run_node
-from mwm_common.ros_diagnostics import publish_diagnostics
+from mwm_common.ros_diagnostics import diagnostic_array, publish_diagnostics
 from mwm_common.ros_messages import from_msg, to_msg
 from mwm_common.ros_params import declare
 from mwm_interfaces.msg import ActuatorCommand, MachineState, OperatorInput
@@ -92,6 +95,7 @@ class CanBridgeNode(Node):
         )
         self.runner.start()
         self.create_timer(st.diagnostics_period, self._publish_diagnostics)
+        self._init_dtc_topic()  # DTC hook: the `dtc` topic
         self.get_logger().info(
             f"J1939 bridge on {self._hardware_id} ({self.bus.channel_info or 'connecting'}), "
             f"mode {mode.value}, DBC {self.codec.dbc_path}"
@@ -119,6 +123,7 @@ class CanBridgeNode(Node):
     # -- ROS -> bridge ---------------------------------------------------------------------
     def _on_state(self, msg: MachineState) -> None:
         self.bridge.update_plant(from_msg(msg, PlantState), time.monotonic())
+        self._publish_dtc(on_change=True)  # DTC hook
 
     def _on_operator(self, msg: OperatorInput) -> None:
         self.bridge.update_operator(from_msg(msg, OperatorState), time.monotonic())
@@ -174,6 +179,30 @@ class CanBridgeNode(Node):
             topic_counts(self.gaps),
             self._hardware_id,
         )
+
+    # -- DTC hook: topic `dtc` (README "ROS topic dtc"), on change and at 1 Hz ---------------
+    def _init_dtc_topic(self) -> None:
+        self._pub_dtc = self.create_publisher(DiagnosticArray, "dtc", QoSProfile(depth=10))
+        self._dtc_changes = -1
+        self.create_timer(1.0, self._publish_dtc)
+
+    def _publish_dtc(self, on_change: bool = False) -> None:
+        if not hasattr(self, "_pub_dtc"):
+            return  # a state before the hook exists
+        changes, stamp_ns, reports = self.bridge.dm.report()
+        if on_change and changes == self._dtc_changes:
+            return
+        self._dtc_changes = changes
+        if not self.context.ok():
+            return
+        sec, nanosec = ns_to_sec_nsec(stamp_ns)
+        try:
+            self._pub_dtc.publish(
+                diagnostic_array(dtc_statuses(reports), Time(sec=sec, nanosec=nanosec))
+            )
+        except RuntimeError:  # the context went down between the check and the publish
+            if self.context.ok():
+                raise
 
     def destroy_node(self) -> None:
         runner = getattr(self, "runner", None)  # absent when the configuration was refused

@@ -24,8 +24,10 @@ from typing import TYPE_CHECKING, Any
 
 import can
 
+from mwm_common.diagnostics import ERROR, OK, WARN, Status
+
 from .codec import J1939Codec, Value
-from .dtc import Dtc, DtcMonitor, Lamps
+from .dtc import LAMPS, Dtc, DtcMonitor, Lamps
 from .ids import GLOBAL_ADDRESS, pack_id
 from .tp import PGN_TP_CM, PGN_TP_DT, Transport
 
@@ -114,6 +116,26 @@ class CaReport:
     active: list[Dtc]
     previously_active: list[Dtc]
     lamps: Lamps
+
+
+def dtc_statuses(reports: Iterable[CaReport]) -> list[Status]:
+    """The ``dtc`` topic's statuses: one per CA, one value per DTC (README, ROS topic dtc)."""
+    out = []
+    for r in reports:
+        vals = {f"SPN {d.spn} FMI {d.fmi}": f"OC {d.oc} active" for d in r.active}
+        vals.update(
+            {
+                f"SPN {d.spn} FMI {d.fmi}": f"OC {d.oc} previously active"
+                for d in r.previously_active
+            }
+        )
+        flags = (r.lamps.mil, r.lamps.rsl, r.lamps.awl, r.lamps.pl)
+        lamps = [n for n, on in zip(LAMPS, flags, strict=True) if on]
+        vals["lamps"] = " ".join(lamps)
+        level = OK if not r.active else (ERROR if r.lamps.rsl else WARN)
+        msg = f"{len(r.active)} active, {len(r.previously_active)} previously active"
+        out.append(Status(r.ca, level, msg, vals, f"0x{r.address:02X}"))
+    return out
 
 
 class DiagnosticService:
