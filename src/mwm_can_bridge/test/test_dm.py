@@ -322,3 +322,59 @@ def test_mirror_mode_hst_controller_reports_its_coils(codec: J1939Codec) -> None
     b.run(1.0)
     assert b.frames(0xFECA27)[-1][1] == h("10 FF 01 F0 E5 01 FF FF")  # 520193 FMI 5, RSL
     assert b.frames(0xFECA03)[-1][1] == h("00 FF 00 00 00 00 FF FF")
+
+
+# every DTC of the table, from its plant condition to the DM1 on the bus: (source address, SPN,
+# FMI) written by hand from the README table
+EFFECTS: list[tuple[str, dict[str, object], tuple[int, int, int]]] = [
+    ("", {"engine_speed": 300.0}, (0x00, 190, 0)),  # 2865 1/min > 2800: overspeed
+    ("engine_speed.dropout=1", {}, (0x00, 190, 2)),
+    ("engine_speed.not_available", {}, (0x00, 190, 12)),
+    ("wheel_speed.dropout=0.5", {}, (0x00, 84, 2)),
+    ("wheel_speed.not_available", {}, (0x00, 84, 12)),
+    ("pressure_a.dropout=1", {}, (0x03, 520195, 2)),
+    ("pressure_a.not_available", {}, (0x03, 520195, 12)),
+    ("pressure_b.dropout=1", {}, (0x03, 520196, 2)),
+    ("pressure_b.not_available", {}, (0x03, 520196, 12)),
+    ("pump_displacement.dropout=1", {}, (0x03, 520197, 2)),
+    ("pump_displacement.not_available", {}, (0x03, 520197, 12)),
+    ("motor_displacement.dropout=1", {}, (0x03, 520198, 2)),
+    ("motor_displacement.not_available", {}, (0x03, 520198, 12)),
+    ("edc_a.open", {}, (0x03, 520192, 5)),
+    ("edc_a.short", {}, (0x03, 520192, 6)),
+    ("edc_b.open", {}, (0x03, 520193, 5)),
+    ("edc_b.short", {}, (0x03, 520193, 6)),
+    ("d8.open", {}, (0x03, 520194, 5)),
+    ("d8.short", {}, (0x03, 520194, 6)),
+    ("", {"pressure_a": 10e5}, (0x03, 520199, 1)),  # 10 bar < 15 bar with the engine running
+    ("", {"relief_valve_open": True}, (0x03, 520200, 16)),
+]
+
+
+def test_every_table_entry_has_a_bus_test() -> None:
+    sa = {"engine": 0x00, "transmission": 0x03}
+    assert sorted(e[2] for e in EFFECTS) == sorted((sa[d.ca], d.spn, d.fmi) for d in DTC_TABLE)
+
+
+@pytest.mark.parametrize(("faults", "state", "dtc"), EFFECTS, ids=[str(e[2]) for e in EFFECTS])
+def test_each_fault_reaches_the_bus(
+    codec: J1939Codec, faults: str, state: dict[str, object], dtc: tuple[int, int, int]
+) -> None:
+    sa, spn, fmi = dtc
+    b = Bench(codec)
+    b.faults = faults
+    orig = b.bridge.update_plant
+
+    def update(s: MachineState, now: float) -> None:
+        orig(st(s.sim_time, s.active_faults, **state), now)  # type: ignore[arg-type]
+
+    b.bridge.update_plant = update  # type: ignore[method-assign]
+    b.run(2.6, step=0.002)  # longest on debounce 2 s + the 0.25 s claim
+    seen = [
+        d
+        for t, d in b.frames(0xFECA00 | sa)
+        if d[2:6] == (spn & 0xFFFF).to_bytes(2, "little") + bytes([fmi | (spn >> 16) << 5, 1])
+    ]
+    assert seen, [(t, d.hex()) for t, d in b.frames(0xFECA00 | sa)][-3:]
+    other = 0x03 if sa == 0x00 else 0x00
+    assert b.frames(0xFECA00 | other)[-1][1] == h("00 FF 00 00 00 00 FF FF")  # only that CA
