@@ -20,7 +20,7 @@ from helpers.workspace import Workspace
 
 NS = "/mwm_can_dm_e2e"
 FAULTS = "engine_speed.not_available;pressure_a.not_available;edc_a.open"
-PROFILE = "diag:3.5,dm2:1,dm11:1,dm2:1"
+PROFILE = "diag:4.5,dm2:1,dm11:1,dm2:1"
 
 
 def test_dm1_bam_dm2_rts_cts_dm11_over_can(
