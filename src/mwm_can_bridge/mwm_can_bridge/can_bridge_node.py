@@ -4,7 +4,8 @@ Subscribes ``machine_state`` (mwm_interfaces/MachineState, sensor-data QoS), ``o
 (mwm_interfaces/OperatorInput, reliable; only if ``forward_operator_input``) and, in mirror mode,
 ``actuator_command`` (mwm_interfaces/ActuatorCommand, reliable). Publishes ``actuator_command``
 (ECU mode only, on every valid HCMD1 frame and every 10 ms while the command timed out) and
-``diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period`` s). All names are
+``diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period`` s) and ``dtc``
+(the emulated CAs' DTCs, DiagnosticArray, on change and at 1 Hz). All names are
 relative. The CAN work (receive, transmit schedule, timeouts, reconnects) runs in two threads of
 the plain-Python core; ROS callbacks only hand data over. See the package README for the
 parameters and the CAN interface.
