@@ -4,13 +4,17 @@ The emulator's node graph for one machine: plant_node, controller_node (or the C
 ECU mode with controller:=can), the scenario driver and the recorder. The node list and every
 parameter come from mwm_bringup.graph, the same description `mwm-graph` starts as processes.
 
-Arguments: namespace, scenario ('' = no driver), drive_mode (normal | optimal | '' = scenario's),
-lockstep (true: deterministic sim time; false: real time), controller (node | can),
-plant_params, controller_params, can_params (parameter files), record (rosbag2 folder, '' = off),
-summary_file. In a namespace every node's /clock is remapped to <namespace>/clock, so that
-lockstep machines in two namespaces of one domain keep their own clocks. With a scenario, the
-launch shuts down when the driver exits; it also shuts down when any other node exits (a crash
-or a bad parameter ends the run instead of leaving it hanging).
+Arguments: namespace, scenario ('none' or '' = no driver), drive_mode (normal | optimal | '' =
+scenario's), lockstep (true: deterministic sim time; false: real time), controller (node | can |
+loop; can and loop need lockstep:=false), plant_params, controller_params, can_params (parameter
+files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel, can_bitrate
+(the bridges' bus; '' = --can-params file, else python-can's configuration, else the bridge's
+defaults: mwm_bringup.canbus), can_hub_port (start the user-space CAN hub on this port and point
+the bridges at it; 0 = no hub, -1 = a free port). In a namespace every node's /clock is
+remapped to <namespace>/clock, so that lockstep machines in two namespaces of one domain keep
+their own clocks. With a scenario, the launch shuts down when the driver exits; it also shuts
+down when any other node exits (a crash, a bad parameter or a CAN bus that does not open ends
+the run instead of leaving it hanging).
 """
 
 from launch import LaunchDescription
@@ -20,7 +24,8 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from mwm_bringup.graph import GraphConfig, graph_nodes, remappings
+from mwm_bringup.canbus import resolve_can_bus
+from mwm_bringup.graph import GraphConfig, LockstepRefused, graph_nodes, remappings
 from mwm_bringup.machine_check import graph_mismatches
 
 ARGS = {
@@ -34,26 +39,55 @@ ARGS = {
     "can_params": ("", "CAN bridge parameter file ('' = packaged defaults)"),
     "record": ("", "rosbag2 folder to record into ('' = no recording)"),
     "summary_file": ("", "the driver writes its summary JSON here"),
+    "can_interface": ("", "python-can interface of the bridges ('' = mwm_bringup.canbus)"),
+    "can_channel": ("", "CAN channel of the bridges ('' = resolved)"),
+    "can_bitrate": ("0", "bit rate of the bridges [bit/s] (0 = resolved)"),
+    "can_hub_port": ("0", "start the user-space CAN hub on this port (0 = none, -1 = a free port)"),
 }
+
+LOCKSTEP_REFUSAL = (
+    "controller:={c} puts an ECU on the CAN bus, which runs in real time only: add lockstep:=false"
+)
 
 
 def _nodes(context, *_args, **_kwargs):
     v = {k: LaunchConfiguration(k).perform(context) for k in ARGS}
-    cfg = GraphConfig(
-        namespace=v["namespace"],
-        scenario=v["scenario"],
-        drive_mode=v["drive_mode"],
-        lockstep=v["lockstep"].lower() in ("true", "1", "yes"),
-        controller=v["controller"],
-        plant_params=v["plant_params"],
-        controller_params=v["controller_params"],
-        can_params=v["can_params"],
-        record=v["record"],
-        summary_file=v["summary_file"],
-    )
+    try:
+        cfg = GraphConfig(
+            namespace=v["namespace"],
+            scenario=v["scenario"],
+            drive_mode=v["drive_mode"],
+            lockstep=v["lockstep"].lower() in ("true", "1", "yes"),
+            controller=v["controller"],
+            plant_params=v["plant_params"],
+            controller_params=v["controller_params"],
+            can_params=v["can_params"],
+            record=v["record"],
+            summary_file=v["summary_file"],
+        )
+    except LockstepRefused:
+        raise RuntimeError(LOCKSTEP_REFUSAL.format(c=v["controller"])) from None
     mismatches = graph_mismatches(cfg)
     if mismatches:  # the plant and the controller describe different machines
         raise RuntimeError(mismatches[0])
+    if cfg.on_bus:
+        from dataclasses import replace
+
+        from mwm_can_bridge.hub import free_port
+
+        port = int(v["can_hub_port"] or 0)
+        port = free_port() if port < 0 else port
+        bus = resolve_can_bus(
+            v["can_interface"], v["can_channel"], int(v["can_bitrate"] or 0), port, cfg.can_params
+        )
+        print(f"[mwm_graph.launch] {bus.text()}", flush=True)
+        cfg = replace(
+            cfg,
+            can_interface=bus.interface,
+            can_channel=bus.channel,
+            can_bitrate=bus.bitrate,
+            can_hub_port=port,
+        )
     actions = []
     for spec in graph_nodes(cfg):
         node = Node(
@@ -61,8 +95,9 @@ def _nodes(context, *_args, **_kwargs):
             executable=spec.executable,
             name=spec.name,
             namespace=cfg.namespace or None,
-            parameters=[*spec.param_files, spec.parameters],
-            remappings=remappings(cfg.namespace),
+            parameters=[*spec.param_files, spec.parameters] if spec.ros else None,
+            remappings=[*remappings(cfg.namespace), *spec.remaps] if spec.ros else None,
+            arguments=list(spec.args) or None,
             output="screen",
         )
         actions.append(node)

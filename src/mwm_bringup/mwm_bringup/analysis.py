@@ -30,6 +30,7 @@ from mwm_common.ros_messages import msg_to_dict
 
 from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
 from .bagio import typestore
+from .health import Health, exit_code, format_verdict
 
 BAR = 1e5
 
@@ -132,6 +133,22 @@ def load_columns(
     return cols, counts
 
 
+def plot_columns(cols: dict[str, list[Any]]) -> dict[str, list[Any]]:
+    """The columns for the plots: operator-input columns a recording does not have (a graph
+    without driver, an ECU run) as NaN, which plots as nothing."""
+    from dataclasses import fields
+
+    from mwm_common.messages import OperatorInput
+
+    n = len(cols.get("t", []))
+    missing = {
+        f"op_{f.name}": [math.nan] * n
+        for f in fields(OperatorInput)
+        if f"op_{f.name}" not in cols and f.name not in ("header", "stamp_ns", "seq")
+    }
+    return {**missing, **cols} if missing else cols
+
+
 def recording_info(rec: Recording) -> dict[str, Any]:
     """Completeness of a recording: messages received and lost before the recorder (its own
     counts, from publication sequence numbers), damage, an unclosed end."""
@@ -148,6 +165,30 @@ def recording_info(rec: Recording) -> dict[str, Any]:
         "lost_at_end": end_text(rec),
         "chunks": rec.chunks,
     }
+
+
+def recording_health(rec: Recording, state_gaps: int | None = None) -> dict[str, Any]:
+    """The health verdict (:mod:`mwm_bringup.health`) of a recording: the recorded
+    ``diagnostics`` at their receive times, lockstep when /clock was recorded, the end of the
+    run at the driver's last operator_input (else the last machine_state)."""
+    ts = typestore()
+    lockstep = any(t.rsplit("/", 1)[-1] == "clock" for t, _, _ in rec.messages)
+    health = Health(lockstep=lockstep, state_gaps=state_gaps)
+    end = {"operator_input": None, "machine_state": None}
+    for topic, t_ns, raw in rec.messages:
+        base = topic.rsplit("/", 1)[-1]
+        if base in end:
+            end[base] = t_ns * 1e-9
+        if base != "diagnostics":
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+        except Exception:  # noqa: BLE001 - counted as damage by load_columns
+            continue
+        for st in msg.status:
+            health.add(t_ns * 1e-9, st.name, {kv.key: kv.value for kv in st.values})
+    stop = end["operator_input"] if end["operator_input"] is not None else end["machine_state"]
+    return health.verdict(stop)
 
 
 def summarize(
@@ -186,6 +227,7 @@ def summarize(
         "first_gap": list(gaps[0]) if gaps else None,
         "message_counts": counts,
         **({"recording": recording_info(rec)} if rec is not None else {}),
+        **({"health": recording_health(rec, len(gaps))} if rec is not None else {}),
     }
 
 
@@ -214,6 +256,8 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append(f"not closed       {info['lost_at_end']}")
     if info and info["damage"]:
         lines.append(f"damaged          lost {info['damage']}")
+    if s.get("health"):
+        lines.append(f"health           {format_verdict(s['health'])}")
     lines.append("energy flows [kJ]")
     lines += [f"  {k:22s} {v:12.2f}" for k, v in s["energy_kj"].items()]
     return "\n".join(lines)
@@ -289,7 +333,9 @@ def _main(argv: list[str] | None = None) -> int:
         try:
             from mwm_cycles.cycles.plots import plot_run
 
-            plots = [str(p) for p in plot_run(cols, f"recording {bag.name}", out / "plots")]
+            plots = [
+                str(p) for p in plot_run(plot_columns(cols), f"recording {bag.name}", out / "plots")
+            ]
         except ImportError:  # pragma: no cover - mwm_cycles is part of the workspace
             pass
     summary["outputs"] = {"timeseries": str(out / "timeseries.csv"), "plots": plots}
@@ -301,7 +347,7 @@ def _main(argv: list[str] | None = None) -> int:
         print(f"time series: {out / 'timeseries.csv'}")
         for p in plots:
             print(f"plot: {p}")
-    return 0
+    return exit_code(summary["health"])
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """The emulator's node graph as data: one description for the launch file and for `mwm-graph`.
 
 ``graph_nodes(GraphConfig(...))`` returns the nodes of one machine (plant, controller or CAN
-bridge, scenario driver, recorder) with their parameters and, in a namespace, the remapping of
+bridge, scenario driver, recorder, the user-space CAN hub with ``can_hub``) with their
+parameters and, in a namespace, the remapping of
 ``/clock`` to the namespace's own clock (``remappings``); ``launch/mwm_graph.launch.py`` turns
 them into launch_ros ``Node`` actions for ``ros2 launch``, and :mod:`mwm_bringup.run` starts the
 very same list as processes where ros2launch is not installed. No ROS import here.
@@ -13,6 +14,28 @@ from dataclasses import dataclass, field
 from typing import Any
 
 DRIVE_MODES = ("normal", "optimal")
+CONTROLLERS = ("node", "can", "loop")
+NO_SCENARIO = ("", "none")  # no driver: '' (as before) or 'none' (ros2launch rejects '')
+HUB_NODE = "can_hub"
+# --controller loop: controller_node's command goes to this topic, a bridge in mirror mode puts
+# it on the bus (TSC1/HCMD1/HCMD2/TC1) and the bridge in ECU mode turns it back into the
+# plant's actuator_command
+LOOP_COMMAND_TOPIC = "ecu/actuator_command"
+# the mirror bridge emulates no engine, transmission or cab of its own: other addresses and
+# NAMEs than the ECU-mode bridge's, so that the two never contend for an address
+LOOP_MIRROR_PARAMETERS: dict[str, Any] = {
+    "mode": "mirror",
+    "engine_address": 0x80,
+    "transmission_address": 0x83,
+    "cab_address": -1,
+    "engine_name": "0x000000000001A080",
+    "transmission_name": "0x000003000001A083",
+    "forward_operator_input": False,
+}
+
+
+class LockstepRefused(ValueError):
+    """An ECU on the bus (controller can / loop) with the deterministic lockstep."""
 
 
 @dataclass(frozen=True)
@@ -22,13 +45,18 @@ class NodeSpec:
     name: str
     parameters: dict[str, Any] = field(default_factory=dict)
     param_files: tuple[str, ...] = ()  # ROS parameter files (--params-file), before parameters
+    remaps: tuple[tuple[str, str], ...] = ()  # topic remappings of this node only
+    args: tuple[str, ...] = ()  # plain arguments of a process that is no ROS node (the hub)
+    ros: bool = True  # False: not a ROS node (no --ros-args)
 
     def ros_args(self, namespace: str) -> list[str]:
         """Command-line arguments of ``ros2 run package executable`` for this node."""
+        if not self.ros:
+            return list(self.args)
         args = ["--ros-args", "-r", f"__node:={self.name}"]
         if namespace:
             args += ["-r", f"__ns:={namespace}"]
-        for src, dst in remappings(namespace):
+        for src, dst in [*remappings(namespace), *self.remaps]:
             args += ["-r", f"{src}:={dst}"]
         for f in self.param_files:
             args += ["--params-file", f]
@@ -65,51 +93,114 @@ class GraphConfig:
     """What to run. Empty strings mean "the packaged default"."""
 
     namespace: str = ""
-    scenario: str = "mode_b"  # '' = no driver (operator input from elsewhere)
+    scenario: str = "mode_b"  # '' or 'none' = no driver (operator input from elsewhere)
     drive_mode: str = ""  # '' = as the scenario says; else normal | optimal
     lockstep: bool = True  # deterministic sim time, as fast as the graph allows
-    controller: str = "node"  # node | can (CAN bridge in ECU mode: an ECU on the bus drives)
+    # node: controller_node; can: CAN bridge in ECU mode (an ECU on the bus drives); loop:
+    # controller_node as an ECU on the bus (mirror bridge -> bus -> ECU-mode bridge)
+    controller: str = "node"
     plant_params: str = ""
     controller_params: str = ""
     can_params: str = ""
     record: str = ""  # rosbag2 folder to record to; '' = no recording
     summary_file: str = ""  # the driver writes its summary JSON here
+    # the bridges' bus (mwm_bringup.canbus.resolve_can_bus fills them in); ''/0 = the
+    # bridge's own parameter (its file, else its default)
+    can_interface: str = ""
+    can_channel: str = ""
+    can_bitrate: int = 0
+    can_hub_port: int = 0  # > 0: start the user-space CAN hub on this loopback port
 
     def __post_init__(self) -> None:
         if self.drive_mode not in ("", *DRIVE_MODES):
             raise ValueError(f"drive_mode must be normal or optimal, got {self.drive_mode!r}")
-        if self.controller not in ("node", "can"):
-            raise ValueError(f"controller must be 'node' or 'can', got {self.controller!r}")
-        if self.controller == "can" and self.lockstep:
-            raise ValueError("the CAN bridge runs in real time only: use lockstep=false")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(
+                f"controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
+            )
+        if self.on_bus and self.lockstep:
+            raise LockstepRefused(
+                f"controller {self.controller} (an ECU on the CAN bus) runs in real time only"
+            )
+
+    @property
+    def on_bus(self) -> bool:
+        """A CAN bridge in the graph (an ECU, or the built-in controller as one, on the bus)."""
+        return self.controller in ("can", "loop")
+
+    @property
+    def driver(self) -> bool:
+        """A scenario driver in the graph ('' and 'none' mean none)."""
+        return self.scenario not in NO_SCENARIO
+
+
+def bus_parameters(cfg: GraphConfig) -> dict[str, Any]:
+    """The bridges' interface / channel / bitrate parameters set by the graph (after their
+    parameter file, so they win)."""
+    out: dict[str, Any] = {}
+    if cfg.can_interface:
+        out["interface"] = cfg.can_interface
+    if cfg.can_channel:
+        out["channel"] = cfg.can_channel
+    if cfg.can_bitrate:
+        out["bitrate"] = cfg.can_bitrate
+    return out
+
+
+def hub_url(port: int) -> str:
+    """The python-can 'remote' channel of the hub on ``port``."""
+    return f"ws://127.0.0.1:{port}/"
 
 
 def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
     sim = {"use_sim_time": True} if cfg.lockstep else {}
-    subscribers = 1 + (1 if cfg.scenario else 0) + (1 if cfg.record else 0)
+    subscribers = 1 + (1 if cfg.driver else 0) + (1 if cfg.record else 0)
     plant: dict[str, Any] = {"lockstep": cfg.lockstep}
     if cfg.lockstep:
-        plant.update(
-            lockstep_min_subscribers=subscribers, lockstep_wait_environment=bool(cfg.scenario)
-        )
+        plant.update(lockstep_min_subscribers=subscribers, lockstep_wait_environment=cfg.driver)
     if cfg.plant_params:
         plant["params_file"] = cfg.plant_params
-    nodes = [NodeSpec("mwm_plant", "plant_node", "plant_node", plant)]
-    if cfg.controller == "node":
+    nodes = []
+    if cfg.can_hub_port:
+        args = ("--port", str(cfg.can_hub_port))
+        nodes.append(NodeSpec("mwm_can_bridge", "can_hub", HUB_NODE, args=args, ros=False))
+    nodes.append(NodeSpec("mwm_plant", "plant_node", "plant_node", plant))
+    if cfg.controller in ("node", "loop"):
         ctl: dict[str, Any] = {
             **sim,
             "lockstep": cfg.lockstep,
-            "lockstep_wait_operator": bool(cfg.scenario),
+            "lockstep_wait_operator": cfg.driver,
         }
         if cfg.controller_params:
             ctl["params_file"] = cfg.controller_params
-        nodes.append(NodeSpec("mwm_hst_controller", "controller_node", "controller_node", ctl))
-    else:
-        files = (cfg.can_params,) if cfg.can_params else ()
+        remaps = (("actuator_command", LOOP_COMMAND_TOPIC),) if cfg.controller == "loop" else ()
         nodes.append(
-            NodeSpec("mwm_can_bridge", "can_bridge_node", "can_bridge_node", {"mode": "ecu"}, files)
+            NodeSpec("mwm_hst_controller", "controller_node", "controller_node", ctl, remaps=remaps)
         )
-    if cfg.scenario:
+    if cfg.on_bus:
+        files = (cfg.can_params,) if cfg.can_params else ()
+        bus = bus_parameters(cfg)
+        nodes.append(
+            NodeSpec(
+                "mwm_can_bridge",
+                "can_bridge_node",
+                "can_bridge_node",
+                {"mode": "ecu", **bus},
+                files,
+            )
+        )
+        if cfg.controller == "loop":
+            nodes.append(
+                NodeSpec(
+                    "mwm_can_bridge",
+                    "can_bridge_node",
+                    "can_bridge_mirror",
+                    {**LOOP_MIRROR_PARAMETERS, **bus},
+                    files,
+                    remaps=(("actuator_command", LOOP_COMMAND_TOPIC),),
+                )
+            )
+    if cfg.driver:
         drv: dict[str, Any] = {**sim, "scenario": cfg.scenario, "lockstep": cfg.lockstep}
         if cfg.drive_mode:
             drv["drive_mode"] = cfg.drive_mode

@@ -1,8 +1,10 @@
 """`mwm-graph`: start the node graph of ``launch/mwm_graph.launch.py`` as processes.
 
-    mwm-graph [--scenario mode_b] [--drive-mode normal|optimal] [--real-time]
+    mwm-graph [--scenario mode_b|none|FILE] [--drive-mode normal|optimal] [--real-time]
               [--namespace /m1] [--record DIR] [--plant-params F] [--controller-params F]
-              [--controller node|can] [--duration S] [--analyze]
+              [--controller node|can|loop] [--can-params F] [--can-interface I]
+              [--can-channel C] [--can-bitrate B] [--can-hub [PORT]] [--ecu CMD]
+              [--duration S] [--analyze]
 
 The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.launch.py``
 (see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With
@@ -10,26 +12,45 @@ The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.l
 namespaces of one domain keep their own clocks. With a scenario
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
 (SIGINT, then SIGTERM, then SIGKILL) and, with ``--analyze``, prints the analysis of the
-recording. Without a scenario it runs until Ctrl-C or ``--duration``.
+recording. Without a scenario (``--scenario none``) it runs until the ECU command (``--ecu``)
+exits, Ctrl-C or ``--duration``.
 
-A failing node fails the run loudly: when any node other than the driver exits (crash, kill,
-bad parameter) or the driver exits non-zero (cycle failed or aborted, e.g. the plant restarted),
-its last output lines go to stderr and the exit code is non-zero (the driver's, else 1).
+ECU mode (``--controller can``, real time only): the CAN bridge in ECU mode takes the place of
+the controller, the scenario's operator inputs go on the bus as OPI1. The bus is resolved by
+:func:`mwm_bringup.canbus.resolve_can_bus` (command line > ``--can-params`` > python-can's
+configuration > the bridge's defaults) and printed; ``--can-hub [PORT]`` starts the user-space
+hub (:mod:`mwm_can_bridge.hub`) and points the bridge at it; ``--ecu CMD`` starts the ECU
+program (a shell command; ``{interface}``, ``{channel}``, ``{bitrate}`` in it are replaced, and
+``CAN_INTERFACE`` / ``CAN_CHANNEL`` / ``CAN_BITRATE`` are set for python-can). ``--controller
+loop``: the built-in controller as an ECU on the bus (mirror bridge -> bus -> ECU-mode bridge).
+
+A failing node fails the run loudly: when any node other than the driver (and the ECU) exits
+(crash, kill, bad parameter, a bus that does not open) or the driver or ECU exits non-zero
+(cycle failed or aborted, e.g. the plant restarted), its last output lines go to stderr and the
+exit code is non-zero (the driver's, else 1).
+
+Health (:mod:`mwm_bringup.health`): the nodes' diagnostics are judged against the documented
+bounds; the verdict (``health ok`` or ``health DEGRADED: reasons``) is printed at the end, added
+to the driver's ``--summary-file`` as ``health``, and sets the exit code: 0 ok, 3 degraded,
+1 failed, 2 a user error.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
-from .graph import GraphConfig, NodeSpec, graph_nodes
+from .graph import CONTROLLERS, HUB_NODE, GraphConfig, LockstepRefused, NodeSpec, graph_nodes
+from .health import EXIT_DEGRADED
 from .machine_check import graph_mismatches
 
 
@@ -62,18 +83,28 @@ def start_process(
 
 
 class Proc:
-    def __init__(self, spec: NodeSpec, namespace: str, log_dir: Path | None) -> None:
-        self.spec = spec
-        args = [executable(spec.package, spec.executable), *spec.ros_args(namespace)]
+    def __init__(
+        self,
+        name: str,
+        args: list[str],
+        log_dir: Path | None,
+        env: dict[str, str] | None = None,
+    ) -> None:
+        self.name = name
         self.log: IO[str] | None = None
         if log_dir is not None:
             log_dir.mkdir(parents=True, exist_ok=True)
-            self.log = open(log_dir / f"{spec.name}.log", "w")
-        self.popen = start_process(args)
+            self.log = open(log_dir / f"{name}.log", "w")
+        self.popen = start_process(args, env=env)
         self.ready = threading.Event()
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._pump, daemon=True)
         self._reader.start()
+
+    @classmethod
+    def node(cls, spec: NodeSpec, namespace: str, log_dir: Path | None) -> Proc:
+        args = [executable(spec.package, spec.executable), *spec.ros_args(namespace)]
+        return cls(spec.name, args, log_dir)
 
     def tail(self, n: int = 20) -> str:
         """The last ``n`` output lines (after the process ended: all it wrote)."""
@@ -84,7 +115,7 @@ class Proc:
     def report_exit(self) -> None:
         """'<node> exited with N' and the node's last output lines, on stderr."""
         print(
-            f"mwm-graph: {self.spec.name} exited with {self.popen.returncode}; "
+            f"mwm-graph: {self.name} exited with {self.popen.returncode}; "
             f"its last output:\n{self.tail()}",
             file=sys.stderr,
             end="",
@@ -98,10 +129,10 @@ class Proc:
             if self.log is not None:
                 self.log.write(line)
                 self.log.flush()
-            if "ready" in line:
+            if "ready" in line.lower():
                 self.ready.set()
             if os.environ.get("MWM_GRAPH_VERBOSE") == "1" or "ERROR" in line or "FATAL" in line:
-                sys.stderr.write(f"[{self.spec.name}] {line}")
+                sys.stderr.write(f"[{self.name}] {line}")
 
     def stop(self, timeout: float = 5.0) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
@@ -118,6 +149,29 @@ class Proc:
         return self.popen.wait()
 
 
+ECU_NAME = "ecu"
+HUB_READY_S = 10.0  # the hub listens within this, or the run fails
+
+
+def ecu_process(command: str, cfg: GraphConfig, log_dir: Path | None) -> Proc:
+    """The ECU program (a shell command) with the bridges' bus: ``{interface}``,
+    ``{channel}``, ``{bitrate}`` replaced, CAN_INTERFACE / CAN_CHANNEL / CAN_BITRATE set."""
+    bus = {"interface": cfg.can_interface, "channel": cfg.can_channel, "bitrate": cfg.can_bitrate}
+    text = command
+    for k, v in bus.items():
+        text = text.replace("{" + k + "}", str(v))
+    env = dict(os.environ)
+    env.update({f"CAN_{k.upper()}": str(v) for k, v in bus.items()})
+    return Proc(ECU_NAME, ["/bin/sh", "-c", text], log_dir, env=env)
+
+
+@dataclass
+class RunResult:
+    code: int = 0
+    end: float | None = None  # monotonic time the run's finisher (driver, ECU) exited
+    failed: bool = False  # a node failed (the code is its or 1)
+
+
 def run_graph(
     cfg: GraphConfig,
     *,
@@ -125,63 +179,125 @@ def run_graph(
     timeout: float = 3600.0,
     log_dir: Path | None = None,
     quiet: bool = False,
+    ecu_command: str = "",
+    result: RunResult | None = None,
 ) -> int:
-    """Start the graph; return the scenario driver's exit code (0 when no driver)."""
+    """Start the graph; return the scenario driver's (else the ECU's) exit code, 0 when
+    neither; ``result`` gets the end time of the run for the health verdict."""
+    res = result if result is not None else RunResult()
     specs = graph_nodes(cfg)
     procs: list[Proc] = []
     t0 = time.monotonic()
+
+    def started(name: str, what: str) -> None:
+        if not quiet:
+            print(f"mwm-graph: started {what} as {cfg.namespace or ''}/{name}", flush=True)
+
     try:
-        # recorder and plant first so that nothing is missed; the plant waits for its
+        # hub, recorder and plant first so that nothing is missed; the plant waits for its
         # subscribers in lockstep mode anyway
-        order = sorted(specs, key=lambda s: {"recorder_node": 0, "plant_node": 1}.get(s.name, 2))
+        rank = {HUB_NODE: -1, "recorder_node": 0, "plant_node": 1}
+        order = sorted(specs, key=lambda s: rank.get(s.name, 2))
         for spec in order:
             try:
-                procs.append(Proc(spec, cfg.namespace, log_dir))
+                proc = Proc.node(spec, cfg.namespace, log_dir)
             except FileNotFoundError as exc:
                 print(f"mwm-graph: {exc}", file=sys.stderr)
                 return 2
-            if not quiet:
-                print(
-                    f"mwm-graph: started {spec.package}/{spec.executable} as "
-                    f"{cfg.namespace or ''}/{spec.name}",
-                    flush=True,
-                )
-        driver = next((p for p in procs if p.spec.name == "driver_node"), None)
+            procs.append(proc)
+            started(spec.name, f"{spec.package}/{spec.executable}")
+            if spec.name == HUB_NODE:
+                deadline = time.monotonic() + HUB_READY_S
+                while not proc.ready.wait(0.05):
+                    if proc.popen.poll() is not None or time.monotonic() > deadline:
+                        proc.stop()
+                        proc.report_exit()
+                        res.failed = True
+                        return 1
+        if ecu_command:
+            procs.append(ecu_process(ecu_command, cfg, log_dir))
+            started(ECU_NAME, repr(ecu_command))
+        driver = next((p for p in procs if p.name == "driver_node"), None)
+        ecu = next((p for p in procs if p.name == ECU_NAME), None)
+        finisher = driver or ecu
         while True:
             time.sleep(0.2)
             for p in procs:
-                if p is not driver and p.popen.poll() is not None:
-                    p.report_exit()
-                    return 1
-            if driver is not None and driver.popen.poll() is not None:
-                if driver.popen.returncode != 0:
-                    driver.report_exit()
+                if p is finisher or p.popen.poll() is None:
+                    continue
+                if p is ecu and p.popen.returncode == 0:
+                    continue  # the ECU's program is done; the driver goes on
+                p.report_exit()
+                res.failed = True
+                return 1 if p is not ecu else p.popen.returncode
+            if finisher is not None and finisher.popen.poll() is not None:
+                res.end = time.monotonic()
+                code = finisher.popen.returncode
+                if code != 0:
+                    finisher.report_exit()
+                    res.failed = True
                 if not quiet:
+                    what = "scenario" if finisher is driver else "ECU"
                     print(
-                        f"mwm-graph: scenario done after {time.monotonic() - t0:.1f} s wall "
-                        f"(driver exit code {driver.popen.returncode})",
+                        f"mwm-graph: {what} done after {time.monotonic() - t0:.1f} s wall "
+                        f"({finisher.name} exit code {code})",
                         flush=True,
                     )
-                return driver.popen.returncode
+                return code
             elapsed = time.monotonic() - t0
             if (duration and elapsed >= duration) or elapsed > timeout:
-                if driver is not None and elapsed > timeout:
+                res.end = time.monotonic()
+                if finisher is not None and elapsed > timeout:
                     print(f"mwm-graph: timeout after {timeout:.0f} s", file=sys.stderr)
+                    res.failed = True
                     return 1
                 return 0
     except KeyboardInterrupt:
+        res.end = time.monotonic()
         return 130
     finally:
-        # the recorder last, so that it gets everything the others sent
-        for p in sorted(procs, key=lambda p: p.spec.name == "recorder_node"):
+        # in the reverse order of their start (the commanders before the plant, the hub after
+        # the bridges), the recorder last, so that it gets everything the others sent
+        for p in sorted(reversed(procs), key=lambda p: p.name == "recorder_node"):
             p.stop()
             if p.log is not None:
                 p.log.close()
 
 
+LOCKSTEP_REFUSAL = (
+    "--controller {c} puts an ECU on the CAN bus, which runs in real time only "
+    "(it cannot follow the lockstep's machine time): add --real-time"
+)
+
+
+def _check_scenario(name: str) -> str | None:
+    """The one-line problem with a scenario name or file (None: it loads)."""
+    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
+
+    try:
+        load_scenario(name)
+    except (ScenarioError, OSError, ValueError) as exc:
+        return f"--scenario: {' '.join(str(exc).split())}; 'none' runs without a driver"
+    return None
+
+
+def _add_health(summary_file: str, verdict: dict[str, object]) -> None:
+    """The verdict into the driver's summary JSON, as ``health``."""
+    path = Path(summary_file)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        data = {}
+    if isinstance(data, dict):
+        data["health"] = verdict
+        path.write_text(json.dumps(data, indent=1))
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="mwm-graph", description=__doc__.split("\n")[0])
-    ap.add_argument("--scenario", default="mode_b", help="scenario name or file ('' = no driver)")
+    ap.add_argument(
+        "--scenario", default="mode_b", help="scenario name or file; 'none' (or '') = no driver"
+    )
     ap.add_argument("--drive-mode", default="", choices=["", "normal", "optimal"])
     ap.add_argument(
         "--real-time",
@@ -191,10 +307,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--namespace", default="", help="namespace of the machine's nodes and of its clock"
     )
-    ap.add_argument("--controller", default="node", choices=["node", "can"])
+    ap.add_argument(
+        "--controller",
+        default="node",
+        choices=list(CONTROLLERS),
+        help="node: controller_node; can: an ECU on the CAN bus; loop: controller_node as an "
+        "ECU on the bus",
+    )
     ap.add_argument("--plant-params", default="")
     ap.add_argument("--controller-params", default="")
     ap.add_argument("--can-params", default="", help="CAN bridge ROS parameter file")
+    ap.add_argument("--can-interface", default="", help="python-can interface of the bridges")
+    ap.add_argument("--can-channel", default="", help="CAN channel of the bridges")
+    ap.add_argument("--can-bitrate", type=int, default=0, help="bit rate [bit/s] of the bridges")
+    ap.add_argument(
+        "--can-hub",
+        nargs="?",
+        type=int,
+        const=-1,
+        default=None,
+        metavar="PORT",
+        help="start the user-space CAN hub (on PORT, default a free port) for the bridges",
+    )
+    ap.add_argument("--ecu", default="", help="shell command of the ECU program to start")
     ap.add_argument("--record", default="", help="rosbag2 (MCAP) folder to record into")
     ap.add_argument("--summary-file", default="")
     ap.add_argument("--log-dir", default="", help="write each node's output to DIR/<node>.log")
@@ -202,6 +337,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=3600.0)
     ap.add_argument("--analyze", action="store_true", help="analyse the recording at the end")
     ap.add_argument("--out", default="", help="with --analyze: folder for summary and plots")
+    ap.add_argument(
+        "--no-health", action="store_true", help="no health monitor (no verdict, exit code)"
+    )
     a = ap.parse_args(argv)
     try:
         cfg = GraphConfig(
@@ -216,9 +354,26 @@ def main(argv: list[str] | None = None) -> int:
             record=a.record,
             summary_file=a.summary_file,
         )
+    except LockstepRefused:
+        print(f"mwm-graph: {LOCKSTEP_REFUSAL.format(c=a.controller)}", file=sys.stderr)
+        return 2
     except ValueError as exc:
         print(f"mwm-graph: {exc}", file=sys.stderr)
         return 2
+    bus_given = a.can_interface or a.can_channel or a.can_bitrate or a.can_hub is not None
+    if not cfg.on_bus and (bus_given or a.ecu):
+        opt = "--ecu" if a.ecu and not bus_given else "--can-*"
+        print(
+            f"mwm-graph: {opt} needs a CAN bus: add --controller can (an ECU drives) or "
+            "--controller loop",
+            file=sys.stderr,
+        )
+        return 2
+    if cfg.driver:
+        problem = _check_scenario(cfg.scenario)
+        if problem:
+            print(f"mwm-graph: {problem}", file=sys.stderr)
+            return 2
     try:
         mismatches = graph_mismatches(cfg)
     except ValueError as exc:
@@ -230,13 +385,60 @@ def main(argv: list[str] | None = None) -> int:
     if a.record and Path(a.record).exists():
         print(f"mwm-graph: {a.record} exists; choose a new recording folder", file=sys.stderr)
         return 2
-    code = run_graph(
-        cfg, duration=a.duration, timeout=a.timeout, log_dir=Path(a.log_dir) if a.log_dir else None
-    )
-    if code == 0 and a.analyze and a.record:
+    if cfg.on_bus:
+        from mwm_can_bridge.hub import free_port
+
+        from .canbus import resolve_can_bus
+
+        port = 0 if a.can_hub is None else (a.can_hub if a.can_hub > 0 else free_port())
+        try:
+            bus = resolve_can_bus(
+                a.can_interface, a.can_channel, a.can_bitrate, port, cfg.can_params
+            )
+        except ValueError as exc:
+            print(f"mwm-graph: {' '.join(str(exc).split())}", file=sys.stderr)
+            return 2
+        print(f"mwm-graph: {bus.text()}", flush=True)
+        cfg = replace(
+            cfg,
+            can_interface=bus.interface,
+            can_channel=bus.channel,
+            can_bitrate=bus.bitrate,
+            can_hub_port=port,
+        )
+    monitor = None
+    if not a.no_health:
+        from .health import Health
+        from .monitor import GraphMonitor
+
+        monitor = GraphMonitor(cfg.namespace, Health(lockstep=cfg.lockstep))
+    res = RunResult()
+    try:
+        code = run_graph(
+            cfg,
+            duration=a.duration,
+            timeout=a.timeout,
+            log_dir=Path(a.log_dir) if a.log_dir else None,
+            ecu_command=a.ecu,
+            result=res,
+        )
+    finally:
+        verdict = monitor.verdict(res.end) if monitor is not None else None
+        if monitor is not None:
+            monitor.stop()
+    if verdict is not None and not res.failed and code in (0, 130):
+        from .health import exit_code, format_verdict
+
+        print(f"mwm-graph: {format_verdict(verdict)}", flush=True)
+        if cfg.summary_file and Path(cfg.summary_file).exists():
+            _add_health(cfg.summary_file, verdict)
+        if code == 0:
+            code = exit_code(verdict)
+    if code in (0, EXIT_DEGRADED) and a.analyze and a.record:
         from .analysis import main as analyze
 
-        return analyze([a.record, *(["--out", a.out] if a.out else [])])
+        acode = analyze([a.record, *(["--out", a.out] if a.out else [])])
+        return acode if acode != 0 else code
     return code
 
 

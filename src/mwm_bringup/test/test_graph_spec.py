@@ -7,7 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from mwm_bringup.graph import GraphConfig, clock_topic, graph_nodes, remappings
+from mwm_bringup.graph import (
+    LOOP_COMMAND_TOPIC,
+    GraphConfig,
+    LockstepRefused,
+    clock_topic,
+    graph_nodes,
+    remappings,
+)
 
 LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "mwm_graph.launch.py"
 
@@ -80,4 +87,66 @@ def test_a_namespace_has_its_own_clock() -> None:
         args = node.ros_args("/m2")
         assert args[3:7] == ["-r", "__ns:=/m2", "-r", "/clock:=/m2/clock"], node.name
     assert "/clock:=/clock" not in " ".join(graph_nodes(GraphConfig())[0].ros_args(""))
-    assert "remappings=remappings(cfg.namespace)" in LAUNCH.read_text()  # the launch file too
+    assert "*remappings(cfg.namespace)" in LAUNCH.read_text()  # the launch file too
+
+
+def test_ecu_graph_with_hub_and_bus_and_no_driver() -> None:
+    cfg = GraphConfig(
+        lockstep=False,
+        controller="can",
+        scenario="none",
+        can_interface="remote",
+        can_channel="ws://127.0.0.1:54321/",
+        can_bitrate=500000,
+        can_hub_port=54321,
+    )
+    nodes = {n.name: n for n in graph_nodes(cfg)}
+    assert list(nodes) == ["can_hub", "plant_node", "can_bridge_node"]  # 'none': no driver
+    assert nodes["can_hub"].ros_args("/m") == ["--port", "54321"]  # no ROS node
+    assert nodes["can_bridge_node"].ros_args("")[-8:] == [
+        "-p",
+        "mode:=ecu",
+        "-p",
+        "interface:=remote",
+        "-p",
+        "channel:=ws://127.0.0.1:54321/",
+        "-p",
+        "bitrate:=500000",
+    ]
+
+
+def test_ecu_graph_drives_the_scenario_over_opi1() -> None:
+    nodes = names(GraphConfig(lockstep=False, controller="can", scenario="mode_b"))
+    assert nodes == ["plant_node", "can_bridge_node", "driver_node"]
+
+
+def test_loop_graph_puts_the_controller_on_the_bus() -> None:
+    nodes = {n.name: n for n in graph_nodes(GraphConfig(lockstep=False, controller="loop"))}
+    assert list(nodes) == [
+        "plant_node",
+        "controller_node",
+        "can_bridge_node",
+        "can_bridge_mirror",
+        "driver_node",
+    ]
+    remap = f"actuator_command:={LOOP_COMMAND_TOPIC}"
+    assert remap in nodes["controller_node"].ros_args("")
+    assert remap in nodes["can_bridge_mirror"].ros_args("")
+    assert remap not in nodes["can_bridge_node"].ros_args("")
+    mirror = nodes["can_bridge_mirror"].parameters
+    assert mirror["mode"] == "mirror" and mirror["cab_address"] == -1
+    # the mirror's emulated engine and transmission must not contend with the ECU bridge's
+    from mwm_can_bridge.params import SCHEMA, settings_from
+
+    ecu = settings_from(SCHEMA.defaults())
+    mir = settings_from({**SCHEMA.defaults(), **mirror})
+    assert mir.config.engine_address not in (ecu.config.engine_address, 0x27)
+    assert mir.config.transmission_address != ecu.config.transmission_address
+    assert mir.names["engine"] != ecu.names["engine"]
+    assert mir.names["transmission"] != ecu.names["transmission"]
+
+
+@pytest.mark.parametrize("controller", ["can", "loop"])
+def test_an_ecu_on_the_bus_refuses_lockstep(controller: str) -> None:
+    with pytest.raises(LockstepRefused):
+        GraphConfig(controller=controller, lockstep=True)

@@ -12,6 +12,8 @@ parameters and the CAN interface.
 
 from __future__ import annotations
 
+import errno
+import logging
 import os
 import sys
 import time
@@ -53,6 +55,7 @@ def _installed_dbc() -> str:
 class CanBridgeNode(Node):
     def __init__(self) -> None:
         super().__init__("can_bridge_node")
+        route_logging(self)
         values = self._declare_all()
         check_declared(self)  # unknown keys (a misspelt -p or params-file key): refused
         st = settings_from(values)  # every value checked before anything starts
@@ -90,6 +93,7 @@ class CanBridgeNode(Node):
         self.runner = BridgeRunner(
             self.bridge, self.bus, poll_period=st.poll_period, queue_size=st.rx_queue_size
         )
+        open_bus_at_start(self.bus, st.interface, st.channel)
         self.runner.start()
         self.create_timer(st.diagnostics_period, self._publish_diagnostics)
         self.get_logger().info(
@@ -146,6 +150,7 @@ class CanBridgeNode(Node):
             now, self.bus.counters, self.bus.is_up, self.bus.channel_info
         )
         items.append(self.runner.rxq.diag_item(now, self.cfg.recent_window))
+        items.append(can_faults_item(self.bridge))
         statuses = []
         for item in items:
             vals = dict(item.values)
@@ -153,7 +158,7 @@ class CanBridgeNode(Node):
                 vals["last_error"] = self.bus.last_error
             statuses.append(
                 Status(
-                    f"can_bridge_node: {item.name}",
+                    f"{self.get_name()}: {item.name}",
                     item.level,
                     item.message,
                     vals,
@@ -168,7 +173,7 @@ class CanBridgeNode(Node):
         queue overflow, from publication sequence numbers); WARN while losing."""
         losing = [f"{t} ({n})" for t, n in self._losses.since_last(self.gaps).items()]
         return Status(
-            "can_bridge_node: ros inputs",
+            f"{self.get_name()}: ros inputs",
             WARN if losing else OK,
             "messages lost: " + ", ".join(losing) if losing else "no messages lost",
             topic_counts(self.gaps),
@@ -180,6 +185,75 @@ class CanBridgeNode(Node):
         if runner is not None:
             runner.stop()
         super().destroy_node()
+
+
+# -- start-up, logging and fault diagnostics (kept apart from the node's wiring) -------------
+
+START_RETRY_S = 5.0  # a hub / server that refuses the connection may still be starting
+_RETRY_ERRNOS = {errno.ECONNREFUSED, errno.ECONNRESET, errno.ETIMEDOUT}
+
+
+def open_bus_at_start(bus: ResilientBus, interface: str, channel: str) -> None:
+    """The bus must open at start: a bridge without its bus fails the run loudly (one line,
+    exit code 2) instead of retrying unseen. A connection refused (a hub still starting) is
+    retried for START_RETRY_S; later losses of the bus are reconnected as before."""
+    deadline = time.monotonic() + START_RETRY_S
+    while not bus.connect():
+        exc = bus.last_exception
+        code = getattr(exc, "errno", None)
+        if (isinstance(exc, ConnectionError) or code in _RETRY_ERRNOS) and (
+            time.monotonic() < deadline
+        ):
+            bus._next_attempt = 0.0  # noqa: SLF001 - retry now, not after the backoff
+            time.sleep(0.1)
+            continue
+        where = f"interface {interface or '(python-can config)'}, channel {channel or '-'}"
+        raise UserError(
+            f"cannot open the CAN bus ({where}): {one_line(exc) if exc else 'failed'}; set "
+            "interface/channel (mwm-graph --can-interface/--can-channel, or --can-hub)"
+        )
+
+
+class _RclpyHandler(logging.Handler):
+    """Python logging of the core (mwm_can_bridge.*, python-can) through the node's rclpy
+    logger: every line with time, level and node name."""
+
+    def __init__(self, node: Node) -> None:
+        super().__init__(logging.INFO)
+        self.logger = node.get_logger()
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            text = f"{record.name}: {record.getMessage()}"
+            if record.levelno >= logging.ERROR:
+                self.logger.error(text)
+            elif record.levelno >= logging.WARNING:
+                self.logger.warning(text)
+            else:
+                self.logger.info(text)
+        except Exception:  # noqa: BLE001 - logging must never break the bridge
+            pass
+
+
+def route_logging(node: Node) -> None:
+    handler = _RclpyHandler(node)
+    for name in ("mwm_can_bridge", "can"):
+        lg = logging.getLogger(name)
+        lg.handlers = [h for h in lg.handlers if not isinstance(h, _RclpyHandler)] + [handler]
+        lg.setLevel(logging.INFO if name == "mwm_can_bridge" else logging.WARNING)
+        lg.propagate = False
+
+
+def can_faults_item(bridge: J1939Bridge) -> Any:
+    """The ``can faults`` diagnostic: the active can.* faults and what they did."""
+    from mwm_can_bridge.j1939.bridge import DiagItem
+
+    vals = bridge.canfaults.diag_values()
+    vals["bus_off_rejoins"] = str(bridge.events["bus_off_rejoins"])
+    active = vals["active"]
+    level = 2 if bridge.canfaults.bus_off else (1 if active else 0)
+    text = "bus-off" if bridge.canfaults.bus_off else (active or "none")
+    return DiagItem("can faults", level, text, vals)
 
 
 def main(args: list[str] | None = None) -> int:

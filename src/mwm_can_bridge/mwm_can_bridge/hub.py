@@ -90,14 +90,34 @@ class CanHub:
         self.stop()
 
 
-def main() -> int:
-    """``python -m mwm_can_bridge.hub [PORT]``: run a hub until Ctrl-C."""
-    port = int(sys.argv[1]) if len(sys.argv) > 1 else 0
-    hub = CanHub(port or None).start()
-    print(f"CAN hub: {hub.url} (channel {hub.channel}); Ctrl-C stops", flush=True)
+def main(argv: list[str] | None = None) -> int:
+    """``can_hub [--port PORT] [--channel NAME]`` (``python -m mwm_can_bridge.hub [PORT]``):
+    run a hub until Ctrl-C / SIGTERM. Prints ``CAN hub ready: ws://127.0.0.1:PORT/`` once it
+    listens (mwm-graph waits for that line). Arguments after ``--ros-args`` are ignored."""
+    import argparse
+    import signal
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if "--ros-args" in args:
+        args = args[: args.index("--ros-args")]
+    ap = argparse.ArgumentParser(prog="can_hub", description="user-space CAN hub (loopback)")
+    ap.add_argument("port_pos", nargs="?", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--port", type=int, default=0, help="TCP port (default: a free one)")
+    ap.add_argument("--channel", default=None, help="the hub's virtual channel name")
+    a = ap.parse_args(args)
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    try:
+        hub = CanHub(a.port or a.port_pos or None, a.channel).start()
+    except (RuntimeError, TimeoutError, OSError) as exc:
+        print(f"can_hub: {exc}", file=sys.stderr)
+        return 1
+    print(f"CAN hub ready: {hub.url} (channel {hub.channel}); Ctrl-C stops", flush=True)
     try:
         assert hub.proc is not None
-        hub.proc.wait()
+        code = hub.proc.wait()
+        if code:
+            print(f"can_hub: the hub process exited with {code}", file=sys.stderr)
+            return 1
     except KeyboardInterrupt:
         pass
     finally:

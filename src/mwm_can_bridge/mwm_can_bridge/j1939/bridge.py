@@ -38,6 +38,7 @@ from mwm_plant.machine import default_facts
 from . import mapping
 from .address_claim import AddressClaimer, ClaimAction, ClaimState, Name
 from .busload import BusLoadMeter
+from .canfaults import CanFaults
 from .codec import DecodedMessage, J1939Codec, Value
 from .dispatcher import RxDispatcher, valid_id
 from .ids import GLOBAL_ADDRESS, PGN_ADDRESS_CLAIMED, PGN_REQUEST
@@ -200,6 +201,14 @@ class J1939Bridge:
         self.commands_published = 0
         self.started = False
         self._outputs: list[Command] = []
+        self._init_faults()
+
+    def _init_faults(self) -> None:
+        """CAN faults (j1939.canfaults) and the sensor faults as the ECU sees them."""
+        from mwm_common.faults import SensorFaults
+
+        self.canfaults = CanFaults(self.codec)
+        self.sensor_faults = SensorFaults()
 
     # -- set-up ------------------------------------------------------------------------
     def _register_routes(self) -> None:
@@ -256,6 +265,7 @@ class J1939Bridge:
     def update_plant(self, state: PlantState, now: float) -> None:
         with self._lock:
             self.plant, self.plant_time = state, now
+            self.canfaults.update(state.active_faults, now)
 
     def update_operator(self, op: OperatorState, now: float) -> None:
         with self._lock:
@@ -273,6 +283,12 @@ class J1939Bridge:
 
     # -- receive -----------------------------------------------------------------------
     def handle_frame(self, frame: can.Message, now: float) -> None:
+        """A received frame, through the CAN faults (lost, delayed, corrupted, bus-off)."""
+        received = self.canfaults.receive(frame, now)
+        if received is not None:
+            self._handle_frame(received, now)
+
+    def _handle_frame(self, frame: can.Message, now: float) -> None:
         outputs: list[Command] = []
         with self._lock:
             self._outputs = outputs
@@ -454,7 +470,7 @@ class J1939Bridge:
 
     def _send_frame(self, name: str, fid: int, data: bytes, now: float) -> bool:
         msg = can.Message(arbitration_id=fid, data=data, is_extended_id=True)
-        ok = self._send_fn(msg)
+        ok = self.canfaults.send(msg, now, self._send_fn)
         if ok:
             self.tx[name] += 1
             self.load.add(now, len(data))
@@ -504,13 +520,35 @@ class J1939Bridge:
         op = self.operator
         if self.operator_time is None or now - self.operator_time > self.cfg.operator_timeout:
             op = None
-        return mapping.plant_signals(plant, op, self._plant_ctx(now))[name]
+        return mapping.plant_signals(plant, op, self._plant_ctx(now), self._sensors(plant))[name]
+
+    def _sensors(self, plant: PlantState | None) -> mapping.SensorReadings | None:
+        """What the sensors read under the plant's active sensor faults (None: no fault);
+        the tick of SensorFaults is the state's index at 100 Hz, round(sim_time * 100)."""
+        if plant is None or not plant.active_faults:
+            return None
+        state = {f: getattr(plant, f) for f in mapping.SENSOR_SIGNALS}
+        return self.sensor_faults.apply(plant.active_faults, state, round(plant.sim_time * 100))
+
+    def _poll_faults(self, now: float) -> None:
+        """Delayed frames due now; the rejoin (address claim again) after a bus-off."""
+        tx, rx = self.canfaults.due(now)
+        for frame in tx:
+            self._send_fn(frame)
+        for frame in rx:
+            self._handle_frame(frame, now)
+        if self.canfaults.rejoined:
+            self.canfaults.rejoined = False
+            self.events["bus_off_rejoins"] += 1
+            LOG.warning("bus-off ended: claiming the addresses again")
+            self.start(now)
 
     def poll(self, now: float) -> float:
         """Run timers: pending claims, due periodic messages, command timeouts. Returns the
         time of the next thing to do (a caller may sleep until then; new frames or inputs never
         need an earlier poll)."""
         outputs: list[Command] = []
+        self._poll_faults(now)
         with self._lock:
             if not self.started:
                 return now + 0.010
@@ -550,6 +588,9 @@ class J1939Bridge:
         if nd is not None:
             times.append(nd)
         times.extend(a.at for a in self._pending_claims)
+        held = self.canfaults.next_due()
+        if held is not None:
+            times.append(held)
         for c in self.claimers.values():
             if c.state is ClaimState.CLAIMING:
                 times.append(c.claim_time + 0.25)

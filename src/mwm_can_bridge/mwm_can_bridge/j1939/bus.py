@@ -97,6 +97,7 @@ class ResilientBus:
         self.on_connect = on_connect
         self.channel_info = ""
         self.last_error = ""
+        self.last_exception: BaseException | None = None  # of the last failed connect
         self.counters: dict[str, int] = {
             "tx_ok": 0,
             "tx_retries_full": 0,
@@ -125,6 +126,7 @@ class ResilientBus:
             except Exception as exc:  # any backend error: retry later
                 self.counters["connect_failures"] += 1
                 self.last_error = f"connect: {exc!r}"
+                self.last_exception = exc
                 self._next_attempt = self._clock() + self._backoff
                 self._backoff = min(self._backoff * 2.0, self.backoff_max)
                 LOG.warning(

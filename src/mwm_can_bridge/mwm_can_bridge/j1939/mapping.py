@@ -36,12 +36,15 @@ ParkBrakeReleaseRq (HCMD2)  park_brake_release                     00 apply, 01 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
+from mwm_common.faults import NOT_AVAILABLE
 from mwm_common.messages import ActuatorCommand, MachineState, OperatorInput
 
-from .codec import NA, DecodedMessage, Status, Value
+from .codec import ERROR, NA, DecodedMessage, Status, Value
 
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
@@ -88,14 +91,44 @@ class EngineContext:
     gear_controller: int | None = None  # SA of the TC1 sender while its request is current
 
 
+# Sensor faults as the ECU sees them: the signals each faulty sensor (MachineState field of
+# mwm_common.faults.SENSOR_FIELDS) feeds. A reading without a valid value puts the J1939 error
+# indicator (dropout: 0xFE.. / 10) or "not available" (0xFF.. / 11) on each of them.
+SENSOR_SIGNALS: dict[str, tuple[tuple[str, str], ...]] = {
+    "engine_speed": (("EEC1", "EngineSpeed"),),
+    "velocity": (
+        ("CCVS1", "WheelBasedVehicleSpeed"),
+        ("HSTS2", "DirectionalVehicleSpeed"),
+        ("LFE1", "EngInstantaneousFuelEconomy"),
+    ),
+    "pressure_a": (("HSTS1", "LoopPressureA"),),
+    "pressure_b": (("HSTS1", "LoopPressureB"),),
+    "pump_displacement_ratio": (("HSTS1", "PumpDisplacementRatio"),),
+    "motor_displacement_ratio": (("HSTS1", "MotorDisplacementRatio"),),
+}
+# (readings, status) of mwm_common.faults.SensorFaults.apply
+SensorReadings = tuple[dict[str, float], dict[str, str]]
+
+
 def plant_signals(
-    p: PlantState | None, op: OperatorState | None, ctx: EngineContext
+    p: PlantState | None,
+    op: OperatorState | None,
+    ctx: EngineContext,
+    sensors: SensorReadings | None = None,
 ) -> dict[str, dict[str, Value]]:
     """Signal values of every periodic message built from the plant (and operator) state.
 
     ``p`` None (no MachineState yet or stale) gives all-not-available messages, so the ECU
-    still sees the emulated ECUs alive but no data.
+    still sees the emulated ECUs alive but no data. ``sensors``: what the sensors read under
+    sensor faults (:data:`SENSOR_SIGNALS`); None = the true values.
     """
+    if p is not None and sensors is not None:
+        read: dict[str, Any] = dict(sensors[0])
+        faulty = plant_signals(dataclasses.replace(p, **read), op, ctx)
+        for fld, status in sensors[1].items():
+            for msg, sig in SENSOR_SIGNALS.get(fld, ()):
+                faulty[msg][sig] = NA if status == NOT_AVAILABLE else ERROR
+        return faulty
     out: dict[str, dict[str, Value]] = {}
     pedal: Value = NA if op is None else RATIO_TO_PCT * op.accelerator_pedal
     if p is None:

@@ -1,0 +1,251 @@
+"""The health verdict of a run: 'ok' or 'degraded', with its reasons. No ROS import.
+
+A degraded run looks like a good one in its figures (fuel, pressures, cycle time) unless its
+health is judged: a loaded machine overruns the plant's ticks, loses messages, lets the
+commanders' watchdogs expire and the bridge's command streams time out. :class:`Health` reads
+the nodes' ``diagnostics`` (live in ``mwm-graph`` through :mod:`mwm_bringup.monitor`, or from a
+recording in ``mwm-analyze``) and judges them against :data:`BOUNDS`, the one table of the
+criteria and their limits (the README table is generated from it: :func:`markdown_table`).
+
+Counters are cumulative in the nodes; the verdict takes each node's last diagnostics sent at
+least :data:`END_MARGIN_S` before the end of the run (the driver's or the ECU's exit, or the
+last state of a recording): the end itself stops the commanders, and its timeouts are no
+degradation. A bound given as a share is that share of the machine states the plant published
+(``states_published``), rounded down; the real-time factor is the plant's machine time over
+wall time between its first and its last diagnostics (at least 2 s apart), in real time only.
+
+Exit codes of ``mwm-graph`` and ``mwm-analyze``: 0 ok, :data:`EXIT_DEGRADED` (3) degraded,
+1 a failed run (a node failed, a timeout), 2 a user error.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+EXIT_DEGRADED = 3
+END_MARGIN_S = 1.5
+MIN_RTF_SPAN_S = 2.0
+OK, DEGRADED = "ok", "degraded"
+
+
+@dataclass(frozen=True)
+class Bound:
+    """One criterion: ``limit`` is the most allowed (a count, or with ``share`` a share of the
+    states published); for ``real_time_factor`` the largest deviation from 1."""
+
+    key: str
+    what: str
+    limit: float
+    share: bool = False
+    real_time: bool = True  # judged in real-time runs
+    lockstep: bool = True  # judged in lockstep runs
+
+    def allowed(self, states: int) -> float:
+        return math.floor(self.limit * states) if self.share else self.limit
+
+    def limit_text(self) -> str:
+        if self.key == "real_time_factor":
+            return f"1 +- {self.limit:g}"
+        if self.share:
+            return f"{100 * self.limit:g} % of the states"
+        return f"{self.limit:g}"
+
+
+BOUNDS: tuple[Bound, ...] = (
+    Bound(
+        "overruns",
+        "plant ticks later than 1.5 periods (plant diagnostics `overruns`)",
+        0.005,
+        share=True,
+        lockstep=False,
+    ),
+    Bound(
+        "messages_lost",
+        "messages lost before a node's callback (DDS queues; every node's `*_lost` / `*.lost` "
+        "counters, from publication sequence numbers)",
+        0.001,
+        share=True,
+    ),
+    Bound(
+        "state_gaps",
+        "gaps in machine time between recorded states, longer than 1.5 ticks (recordings)",
+        0.005,
+        share=True,
+    ),
+    Bound(
+        "watchdog_timeouts",
+        "plant command watchdog expiries: no valid actuator_command for command_timeout_s "
+        "(plant `command_timeouts`)",
+        0,
+    ),
+    Bound(
+        "lockstep_timeouts",
+        "lockstep ticks that went on without an answer (plant `lockstep_timeouts`)",
+        0,
+        real_time=False,
+    ),
+    Bound(
+        "bridge_command_timeouts",
+        "ECU command streams (TSC1, HCMD1, TC1, HCMD2) that timed out in the CAN bridge "
+        "(`<PGN>.timeouts`)",
+        0,
+    ),
+    Bound(
+        "controller_input_timeouts",
+        "operator_input timeouts of the controller (`operator_input_timeout` turning True)",
+        0,
+    ),
+    Bound(
+        "real_time_factor",
+        "machine time over wall time of the run (plant `sim_time_s` between its diagnostics)",
+        0.05,
+        lockstep=False,
+    ),
+)
+_BY_KEY = {b.key: b for b in BOUNDS}
+
+
+def _int(values: Mapping[str, str], key: str) -> int:
+    try:
+        return int(float(values.get(key, "0")))
+    except ValueError:
+        return 0
+
+
+@dataclass
+class _Sample:
+    wall: float
+    values: dict[str, str]
+
+
+@dataclass
+class Health:
+    """Collects diagnostics (:meth:`add`) and judges them (:meth:`verdict`)."""
+
+    lockstep: bool
+    samples: dict[str, list[_Sample]] = field(default_factory=dict)  # status name -> samples
+    state_gaps: int | None = None  # from a recording; None live
+
+    def add(self, wall: float, name: str, values: Mapping[str, str]) -> None:
+        """One DiagnosticStatus (its name and key/values) received at wall time ``wall`` [s]."""
+        self.samples.setdefault(name, []).append(_Sample(wall, dict(values)))
+
+    def add_statuses(self, wall: float, statuses: Iterable[tuple[str, Mapping[str, str]]]) -> None:
+        for name, values in statuses:
+            self.add(wall, name, values)
+
+    def figures(self, end: float | None = None) -> dict[str, Any]:
+        """The measured value of every criterion (None: not measured), and ``states``."""
+        cut = math.inf if end is None else end - END_MARGIN_S
+        last: dict[str, dict[str, str]] = {}
+        plant: list[_Sample] = []
+        input_timeouts = 0
+        for name, samples in self.samples.items():
+            kept = [s for s in samples if s.wall <= cut] or samples[:1]
+            last[name] = kept[-1].values
+            if name.endswith(": plant"):
+                plant = kept
+            if name.endswith(": HST controller"):
+                before = "True"  # a controller before its first operator input is no timeout
+                for s in kept:
+                    now = s.values.get("operator_input_timeout", "False")
+                    if now == "True" and before == "False":
+                        input_timeouts += 1
+                    if s.values.get("operator_input_received") == "True":
+                        before = now
+        pv = plant[-1].values if plant else {}
+        lost = 0
+        bridge = 0
+        for values in last.values():
+            for k in values:
+                if k.endswith("_lost") or k.endswith(".lost"):
+                    lost += _int(values, k)
+                if k.endswith(".timeouts") and f"{k[: -len('.timeouts')]}.timeout_ms" in values:
+                    bridge += _int(values, k)
+        rtf = None
+        if len(plant) >= 2 and plant[-1].wall - plant[0].wall >= MIN_RTF_SPAN_S:
+            d_sim = float(plant[-1].values.get("sim_time_s", 0)) - float(
+                plant[0].values.get("sim_time_s", 0)
+            )
+            rtf = d_sim / (plant[-1].wall - plant[0].wall)
+        has_plant = bool(plant)
+        return {
+            "states": _int(pv, "states_published"),
+            "overruns": _int(pv, "overruns") if has_plant else None,
+            "messages_lost": lost if last else None,
+            "state_gaps": self.state_gaps,
+            "watchdog_timeouts": _int(pv, "command_timeouts") if has_plant else None,
+            "lockstep_timeouts": _int(pv, "lockstep_timeouts") if has_plant else None,
+            "bridge_command_timeouts": bridge
+            if any(n.endswith(": command timeout") for n in last)
+            else None,
+            "controller_input_timeouts": input_timeouts
+            if any(n.endswith(": HST controller") for n in last)
+            else None,
+            "real_time_factor": None if rtf is None else round(rtf, 4),
+        }
+
+    def verdict(self, end: float | None = None) -> dict[str, Any]:
+        """``{"verdict": "ok" | "degraded", "reasons": [...], "criteria": {...}, ...}``."""
+        return judge(self.figures(end), self.lockstep)
+
+
+def judge(fig: Mapping[str, Any], lockstep: bool) -> dict[str, Any]:
+    """The verdict of measured figures (:meth:`Health.figures`) against :data:`BOUNDS`."""
+    states = int(fig.get("states") or 0)
+    reasons: list[str] = []
+    criteria: dict[str, Any] = {}
+    for b in BOUNDS:
+        applies = b.lockstep if lockstep else b.real_time
+        value = fig.get(b.key)
+        if not applies or value is None:
+            criteria[b.key] = {"value": value, "limit": b.limit_text(), "judged": False}
+            continue
+        if b.key == "real_time_factor":
+            ok = abs(value - 1.0) <= b.limit
+            text = f"real-time factor {value:.3f} outside {b.limit_text()}"
+        else:
+            allowed = b.allowed(states)
+            ok = value <= allowed
+            of = f" ({b.limit_text()} = {allowed:g} of {states})" if b.share else ""
+            text = f"{b.key.replace('_', ' ')} {value:g} > {allowed:g}{of}"
+        criteria[b.key] = {"value": value, "limit": b.limit_text(), "judged": True, "ok": ok}
+        if not ok:
+            reasons.append(text)
+    return {
+        "verdict": DEGRADED if reasons else OK,
+        "reasons": reasons,
+        "mode": "lockstep" if lockstep else "real time",
+        "states": states,
+        "criteria": criteria,
+    }
+
+
+def exit_code(verdict: Mapping[str, Any]) -> int:
+    return EXIT_DEGRADED if verdict.get("verdict") == DEGRADED else 0
+
+
+def format_verdict(v: Mapping[str, Any]) -> str:
+    """One line: ``health ok (real time: ...)`` or ``health DEGRADED: reason; reason``."""
+    if v["verdict"] == OK:
+        judged = [f"{k} {c['value']:g}" for k, c in v["criteria"].items() if c.get("judged")]
+        return f"health ok ({v['mode']}: {', '.join(judged)})"
+    return f"health DEGRADED ({v['mode']}): " + "; ".join(v["reasons"])
+
+
+def markdown_table() -> str:
+    """:data:`BOUNDS` as a Markdown table (README)."""
+    rows = [
+        "| criterion | what | limit | real time | lockstep |",
+        "|---|---|---|---|---|",
+    ]
+    for b in BOUNDS:
+        yes = ("judged", "-")
+        rows.append(
+            f"| `{b.key}` | {b.what} | {b.limit_text()} | {yes[0 if b.real_time else 1]} "
+            f"| {yes[0 if b.lockstep else 1]} |"
+        )
+    return "\n".join(rows)
