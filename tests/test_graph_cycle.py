@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from mwm_bringup.analysis import load_columns, summarize
+from mwm_bringup.analysis import load_columns, recording_health, summarize
+from mwm_bringup.bagcheck import open_recording
 from mwm_bringup.graph import GraphConfig
 from mwm_bringup.run import run_graph
 from mwm_cycles.cycles.runner import run_scenario
@@ -57,6 +58,15 @@ def test_mode_b_live_recorded_equals_offline(
     assert live["fuel_l"] == pytest.approx(off["fuel_l"], rel=0.01)
     assert live["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
     assert os.path.isdir(bag) and (bag / "metadata.yaml").is_file()
+    # a clean lockstep run is healthy: no lost messages, lockstep or watchdog timeouts, gaps
+    health = recording_health(open_recording(bag), live["state_gaps"])
+    assert health["mode"] == "lockstep" and health["verdict"] == "ok", health
+    assert health["criteria"]["lockstep_timeouts"] == {
+        "value": 0,
+        "limit": "0",
+        "judged": True,
+        "ok": True,
+    }
     # an independent reader: plain MCAP with the ROS 2 decoder (what rosbag2's MCAP storage
     # plugin reads), from the schemas stored in the file
     from mcap.reader import make_reader

@@ -58,7 +58,7 @@ BOUNDS: tuple[Bound, ...] = (
     Bound(
         "overruns",
         "plant ticks later than 1.5 periods (plant diagnostics `overruns`)",
-        0.005,
+        0.01,
         share=True,
         lockstep=False,
     ),

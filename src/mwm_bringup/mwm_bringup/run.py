@@ -31,7 +31,8 @@ exit code is non-zero (the driver's, else 1).
 
 Health (:mod:`mwm_bringup.health`): the nodes' diagnostics are judged against the documented
 bounds; the verdict (``health ok`` or ``health DEGRADED: reasons``) is printed at the end, added
-to the driver's ``--summary-file`` as ``health``, and sets the exit code: 0 ok, 3 degraded,
+to ``--summary-file`` as ``health`` (the driver's summary; without a driver a file of its own),
+and sets the exit code: 0 ok, 3 degraded,
 1 failed, 2 a user error.
 """
 
@@ -129,7 +130,7 @@ class Proc:
             if self.log is not None:
                 self.log.write(line)
                 self.log.flush()
-            if "ready" in line.lower():
+            if "ready" in line.lower() or BRIDGE_UP in line:
                 self.ready.set()
             if os.environ.get("MWM_GRAPH_VERBOSE") == "1" or "ERROR" in line or "FATAL" in line:
                 sys.stderr.write(f"[{self.name}] {line}")
@@ -151,6 +152,8 @@ class Proc:
 
 ECU_NAME = "ecu"
 HUB_READY_S = 10.0  # the hub listens within this, or the run fails
+BRIDGE_READY_S = 30.0  # the ECU starts once the bridges are up, at the latest after this
+BRIDGE_UP = "J1939 bridge on"  # the bridge's line once its bus is open
 
 
 def ecu_process(command: str, cfg: GraphConfig, log_dir: Path | None) -> Proc:
@@ -215,6 +218,13 @@ def run_graph(
                         res.failed = True
                         return 1
         if ecu_command:
+            # the ECU starts when the bridges are on the bus (or one failed: reported below)
+            bridges = [p for p in procs if p.name.startswith("can_bridge")]
+            deadline = time.monotonic() + BRIDGE_READY_S
+            while not all(p.ready.is_set() for p in bridges) and time.monotonic() < deadline:
+                if any(p.popen.poll() is not None for p in procs):
+                    break
+                time.sleep(0.05)
             procs.append(ecu_process(ecu_command, cfg, log_dir))
             started(ECU_NAME, repr(ecu_command))
         driver = next((p for p in procs if p.name == "driver_node"), None)
@@ -282,7 +292,8 @@ def _check_scenario(name: str) -> str | None:
 
 
 def _add_health(summary_file: str, verdict: dict[str, object]) -> None:
-    """The verdict into the driver's summary JSON, as ``health``."""
+    """The verdict into the driver's summary JSON, as ``health`` (without a driver: a file of
+    its own with only ``health``)."""
     path = Path(summary_file)
     try:
         data = json.loads(path.read_text())
@@ -290,6 +301,7 @@ def _add_health(summary_file: str, verdict: dict[str, object]) -> None:
         data = {}
     if isinstance(data, dict):
         data["health"] = verdict
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(data, indent=1))
 
 
@@ -430,7 +442,7 @@ def main(argv: list[str] | None = None) -> int:
         from .health import exit_code, format_verdict
 
         print(f"mwm-graph: {format_verdict(verdict)}", flush=True)
-        if cfg.summary_file and Path(cfg.summary_file).exists():
+        if cfg.summary_file:
             _add_health(cfg.summary_file, verdict)
         if code == 0:
             code = exit_code(verdict)
