@@ -79,7 +79,13 @@ def test_the_end_of_the_run_is_no_degradation() -> None:
 def test_controller_input_timeouts_count_transitions() -> None:
     h = Health(lockstep=False)
     name = "/controller_node: HST controller"
-    seq = [("False", "True"), ("True", "False"), ("True", "False"), ("True", "True"), ("True", "False")]
+    seq = [
+        ("False", "True"),
+        ("True", "False"),
+        ("True", "False"),
+        ("True", "True"),
+        ("True", "False"),
+    ]
     for i, (received, timeout) in enumerate(seq):
         h.add(i, name, {"operator_input_received": received, "operator_input_timeout": timeout})
     # before the first operator input the timeout flag is no timeout; then one rise
@@ -114,9 +120,7 @@ def _child(parent: int, name: str) -> int | None:
 
 @pytest.mark.ros_graph
 @pytest.mark.timeout(120)
-def test_a_stalled_controller_degrades_a_real_time_run(
-    procs: ProcessGroup, tmp_path: Path
-) -> None:
+def test_a_stalled_controller_degrades_a_real_time_run(procs: ProcessGroup, tmp_path: Path) -> None:
     summary = tmp_path / "summary.json"
     logs = tmp_path / "logs"
     args = [sys.executable, "-m", "mwm_bringup.run", "--real-time", "--scenario", "none"]

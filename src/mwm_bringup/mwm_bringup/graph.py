@@ -85,6 +85,15 @@ def _param_literal(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, float):
         return repr(v)
+    if isinstance(v, str) and v:
+        import yaml
+
+        try:
+            plain = isinstance(yaml.safe_load(v), str)
+        except yaml.YAMLError:
+            plain = False
+        if not plain:  # '0x1A080' would reach the node as an integer, 'true' as a bool
+            return "'" + v.replace("'", "''") + "'"
     return str(v)
 
 

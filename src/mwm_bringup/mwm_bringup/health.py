@@ -11,8 +11,8 @@ Counters are cumulative in the nodes; the verdict takes each node's last diagnos
 least :data:`END_MARGIN_S` before the end of the run (the driver's or the ECU's exit, or the
 last state of a recording): the end itself stops the commanders, and its timeouts are no
 degradation. A bound given as a share is that share of the machine states the plant published
-(``states_published``), rounded down; the real-time factor is the plant's machine time over
-wall time between its first and its last diagnostics (at least 2 s apart), in real time only.
+(``states_published``), rounded up (a short run may have one); the real-time factor is the
+plant's machine time over wall time between its first and its last diagnostics (at least 2 s apart), in real time only.
 
 Exit codes of ``mwm-graph`` and ``mwm-analyze``: 0 ok, :data:`EXIT_DEGRADED` (3) degraded,
 1 a failed run (a node failed, a timeout), 2 a user error.
@@ -44,7 +44,7 @@ class Bound:
     lockstep: bool = True  # judged in lockstep runs
 
     def allowed(self, states: int) -> float:
-        return math.floor(self.limit * states) if self.share else self.limit
+        return math.ceil(self.limit * states - 1e-9) if self.share else self.limit
 
     def limit_text(self) -> str:
         if self.key == "real_time_factor":

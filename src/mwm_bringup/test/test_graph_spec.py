@@ -129,6 +129,8 @@ def test_loop_graph_puts_the_controller_on_the_bus() -> None:
         "can_bridge_mirror",
         "driver_node",
     ]
+    # a NAME is a hex string: quoted, or ROS would read it as an integer
+    assert "engine_name:='0x000000000001A080'" in nodes["can_bridge_mirror"].ros_args("")
     remap = f"actuator_command:={LOOP_COMMAND_TOPIC}"
     assert remap in nodes["controller_node"].ros_args("")
     assert remap in nodes["can_bridge_mirror"].ros_args("")
