@@ -12,7 +12,8 @@ least :data:`END_MARGIN_S` before the end of the run (the driver's or the ECU's 
 last state of a recording): the end itself stops the commanders, and its timeouts are no
 degradation. A bound given as a share is that share of the machine states the plant published
 (``states_published``), rounded up (a short run may have one); the real-time factor is the
-plant's machine time over wall time between its first and its last diagnostics (at least 2 s apart), in real time only.
+plant's machine time over wall time between its first and its last diagnostics (at least 2 s
+apart), in real time only.
 
 Exit codes of ``mwm-graph`` and ``mwm-analyze``: 0 ok, :data:`EXIT_DEGRADED` (3) degraded,
 1 a failed run (a node failed, a timeout), 2 a user error.
