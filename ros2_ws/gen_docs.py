@@ -83,6 +83,12 @@ def _recorder_table() -> str:
     return SCHEMA.markdown_table()
 
 
+def _health_table() -> str:
+    from mwm_bringup.health import markdown_table
+
+    return markdown_table()
+
+
 DOCS: list[Doc] = [
     Doc("src/mwm_hst_controller/config/controller.yaml", _controller_yaml),
     Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
@@ -92,6 +98,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_plant/README.md", _plant_table, "plant_node parameters"),
     Doc("src/mwm_cycles/README.md", _driver_table, "driver_node parameters"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
+    Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
 ]
 
 
