@@ -59,7 +59,7 @@ def test_mode_b_live_recorded_equals_offline(
     assert live["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
     assert os.path.isdir(bag) and (bag / "metadata.yaml").is_file()
     # a clean lockstep run is healthy: no lost messages, lockstep or watchdog timeouts, gaps
-    health = recording_health(open_recording(bag), live["state_gaps"])
+    health = recording_health(open_recording(bag), live["state_gaps"], len(t))
     assert health["mode"] == "lockstep" and health["verdict"] == "ok", health
     assert health["criteria"]["lockstep_timeouts"] == {
         "value": 0,

@@ -167,13 +167,15 @@ def recording_info(rec: Recording) -> dict[str, Any]:
     }
 
 
-def recording_health(rec: Recording, state_gaps: int | None = None) -> dict[str, Any]:
+def recording_health(
+    rec: Recording, state_gaps: int | None = None, states: int = 0
+) -> dict[str, Any]:
     """The health verdict (:mod:`mwm_bringup.health`) of a recording: the recorded
     ``diagnostics`` at their receive times, lockstep when /clock was recorded, the end of the
     run at the driver's last operator_input (else the last machine_state)."""
     ts = typestore()
     lockstep = any(t.rsplit("/", 1)[-1] == "clock" for t, _, _ in rec.messages)
-    health = Health(lockstep=lockstep, state_gaps=state_gaps)
+    health = Health(lockstep=lockstep, state_gaps=state_gaps, recorded_states=states)
     end = {"operator_input": None, "machine_state": None}
     for topic, t_ns, raw in rec.messages:
         base = topic.rsplit("/", 1)[-1]
@@ -227,7 +229,7 @@ def summarize(
         "first_gap": list(gaps[0]) if gaps else None,
         "message_counts": counts,
         **({"recording": recording_info(rec)} if rec is not None else {}),
-        **({"health": recording_health(rec, len(gaps))} if rec is not None else {}),
+        **({"health": recording_health(rec, len(gaps), n)} if rec is not None else {}),
     }
 
 

@@ -11,7 +11,8 @@ Counters are cumulative in the nodes; the verdict takes each node's last diagnos
 least :data:`END_MARGIN_S` before the end of the run (the driver's or the ECU's exit, or the
 last state of a recording): the end itself stops the commanders, and its timeouts are no
 degradation. A bound given as a share is that share of the machine states the plant published
-(``states_published``), rounded up (a short run may have one); the real-time factor is the
+(``states_published``; for ``state_gaps`` of the states recorded), rounded up (a short run may
+have one); the real-time factor is the
 plant's machine time over wall time between its first and its last diagnostics (at least 2 s
 apart), in real time only.
 
@@ -129,6 +130,7 @@ class Health:
     lockstep: bool
     samples: dict[str, list[_Sample]] = field(default_factory=dict)  # status name -> samples
     state_gaps: int | None = None  # from a recording; None live
+    recorded_states: int = 0  # the states of a recording: the base of state_gaps
 
     def add(self, wall: float, name: str, values: Mapping[str, str]) -> None:
         """One DiagnosticStatus (its name and key/values) received at wall time ``wall`` [s]."""
@@ -174,7 +176,8 @@ class Health:
             rtf = d_sim / (plant[-1].wall - plant[0].wall)
         has_plant = bool(plant)
         return {
-            "states": _int(pv, "states_published"),
+            "states": _int(pv, "states_published") or self.recorded_states,
+            "recorded_states": self.recorded_states,
             "overruns": _int(pv, "overruns") if has_plant else None,
             "messages_lost": lost if last else None,
             "state_gaps": self.state_gaps,
@@ -209,9 +212,11 @@ def judge(fig: Mapping[str, Any], lockstep: bool) -> dict[str, Any]:
             ok = abs(value - 1.0) <= b.limit
             text = f"real-time factor {value:.3f} outside {b.limit_text()}"
         else:
-            allowed = b.allowed(states)
+            # gaps between recorded states: a share of the recorded states
+            base = int(fig.get("recorded_states") or states) if b.key == "state_gaps" else states
+            allowed = b.allowed(base)
             ok = value <= allowed
-            of = f" ({b.limit_text()} = {allowed:g} of {states})" if b.share else ""
+            of = f" ({b.limit_text()} = {allowed:g} of {base})" if b.share else ""
             text = f"{b.key.replace('_', ' ')} {value:g} > {allowed:g}{of}"
         criteria[b.key] = {"value": value, "limit": b.limit_text(), "judged": True, "ok": ok}
         if not ok:
