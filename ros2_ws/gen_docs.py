@@ -95,6 +95,12 @@ def _fault_catalogue() -> str:
     return markdown_table()
 
 
+def _health_table() -> str:
+    from mwm_bringup.health import markdown_table
+
+    return markdown_table()
+
+
 def _scenario_fault_keys() -> str:
     from mwm_cycles.cycles.scenario_faults import markdown_keys
 
@@ -113,6 +119,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _fault_catalogue, "fault catalogue"),
     Doc("src/mwm_cycles/README.md", _scenario_fault_keys, "scenario fault keys"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
+    Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
 ]
 
 
