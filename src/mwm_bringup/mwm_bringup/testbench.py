@@ -97,7 +97,9 @@ def load_suite(arg: str) -> Suite:
                 if not tp.is_file():
                     raise UsageError(f"{p}:{items.lines[i]}: no scenario file {t}")
                 tests.append(tp)
-            return Suite(str(doc.get("name", p.stem)), str(doc.get("description", "")), tuple(tests), str(p))
+            return Suite(
+                str(doc.get("name", p.stem)), str(doc.get("description", "")), tuple(tests), str(p)
+            )
     try:
         sp = resolve(arg)
     except FileNotFoundError as exc:
@@ -304,7 +306,9 @@ def run_test(
         run = Run({}, "", error=f"{type(exc).__name__}: {exc}")
     dt = time.perf_counter() - t0
     if run.error:
-        return TestOutcome(CaseResult(name, ERROR, dt, [run.error], classname=classname), [], run, scenario)
+        return TestOutcome(
+            CaseResult(name, ERROR, dt, [run.error], classname=classname), [], run, scenario
+        )
     outcomes = evaluate(
         scenario.expect,
         run.columns,
@@ -341,7 +345,9 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")[:60] or "x"
 
 
-def plot_outcome(outcome: Any, columns: Mapping[str, Sequence[Any]], path: Path, title: str) -> Path:
+def plot_outcome(
+    outcome: Any, columns: Mapping[str, Sequence[Any]], path: Path, title: str
+) -> Path:
     """The expectation's signal over time, the fault windows shaded, the bound, the window."""
     import matplotlib
 
@@ -376,7 +382,13 @@ def plot_outcome(outcome: Any, columns: Mapping[str, Sequence[Any]], path: Path,
     if outcome.t_start is not None:
         ax.axvline(outcome.t_start, color="k", linestyle=":", linewidth=0.8, label="window")
         if e.within_s is not None:
-            ax.axvline(outcome.t_start + e.within_s, color="tab:orange", linestyle=":", linewidth=0.8, label="deadline")
+            ax.axvline(
+                outcome.t_start + e.within_s,
+                color="tab:orange",
+                linestyle=":",
+                linewidth=0.8,
+                label="deadline",
+            )
     if outcome.t_end is not None:
         ax.axvline(outcome.t_end, color="k", linestyle=":", linewidth=0.8)
     if outcome.t_fail is not None and ys and t:
@@ -479,7 +491,7 @@ def _main(argv: list[str] | None) -> int:
     suite_name = suites[0].name if len(suites) == 1 else "+".join(s.name for s in suites)
     backend = "offline" if a.offline else a.controller
     graph_args = [*(["--can-params", a.can_params] if a.can_params else []), *a.graph_arg]
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S")
+    stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%S")
     t0 = time.perf_counter()
     results: list[TestOutcome] = []
     tmp = tempfile.TemporaryDirectory(prefix="mwm-test-") if not a.out else None
@@ -508,7 +520,11 @@ def _main(argv: list[str] | None) -> int:
     print(
         f"mwm-test: {n[PASS]} passed, {n[FAIL]} failed, {n[ERROR]} errors, {n[SKIP]} skipped "
         f"in {wall:.1f} s ({suite_name}, backend {backend}); health {health}"
-        + (f": {degraded[0]}" + (f" (+{len(degraded) - 1} more)" if len(degraded) > 1 else "") if degraded else ""),
+        + (
+            f": {degraded[0]}" + (f" (+{len(degraded) - 1} more)" if len(degraded) > 1 else "")
+            if degraded
+            else ""
+        ),
         flush=True,
     )
     props = {"backend": backend, "health": health, "suite": suite_name}
@@ -517,7 +533,9 @@ def _main(argv: list[str] | None) -> int:
         print(f"mwm-test: JUnit XML {p}")
     if a.report:
         header = {"backend": backend, "started": stamp + " UTC", "health": health}
-        header["result"] = f"{n[PASS]} passed, {n[FAIL]} failed, {n[ERROR]} errors, {n[SKIP]} skipped"
+        header["result"] = (
+            f"{n[PASS]} passed, {n[FAIL]} failed, {n[ERROR]} errors, {n[SKIP]} skipped"
+        )
         p = write_report(Path(a.report), suite_name, results, header)
         print(f"mwm-test: report {p}")
     if tmp is not None:
@@ -525,7 +543,9 @@ def _main(argv: list[str] | None) -> int:
     if n[FAIL] or n[ERROR]:
         return EXIT_FAIL
     if degraded:
-        print("mwm-test: every test passed but the run's health is degraded (exit 3)", file=sys.stderr)
+        print(
+            "mwm-test: every test passed but the run's health is degraded (exit 3)", file=sys.stderr
+        )
         return EXIT_DEGRADED
     return EXIT_OK
 

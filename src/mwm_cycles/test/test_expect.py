@@ -107,7 +107,9 @@ def test_dtc_and_status() -> None:
     # no status expectation: a run that did not complete fails on that
     out = evaluate([a], _columns(), status="failed: engine stalled at t = 3.00 s")
     assert [o.passed for o in out] == [True, False]
-    assert out[1].message == "expected the run completed; it was failed: engine stalled at t = 3.00 s"
+    assert (
+        out[1].message == "expected the run completed; it was failed: engine stalled at t = 3.00 s"
+    )
     (s,) = _expect("  - {status: stalled}\n")
     assert evaluate([s], _columns(), status="failed: engine stalled at t = 3.00 s")[0].passed
 

@@ -116,8 +116,9 @@ class Expectation:
 
     def condition_text(self, standstill: float = 0.03) -> str:
         v = self.value
+        of = "its value at the start" if self.of_start else f"{v:g}"
         return {
-            "within": f"within {self.tol:g} of {'its value at the start' if self.of_start else f'{v:g}'}",
+            "within": f"within {self.tol:g} of {of}",
             "below": f"below {v:g}",
             "above": f"above {v:g}",
             "never_above": f"never above {v:g}",
@@ -522,7 +523,9 @@ def evaluate(
         for e in expectations
     ]
     if not any(e.kind == "status" for e in expectations) and status != "completed":
-        implicit = Expectation(name="the run completed", kind="status", signal="", status="completed")
+        implicit = Expectation(
+            name="the run completed", kind="status", signal="", status="completed"
+        )
         out.append(Outcome(implicit, False, f"expected the run completed; it was {status}"))
     return out
 

@@ -6,14 +6,14 @@ A scenario with ``replay:`` drives with a :class:`ReplayDriver` instead of the o
 interface (``step(t, state) -> DriverStep``, ``status``, ``stops``), so the offline runner and
 the live driver node play it back alike. Two sources:
 
-* ``replay: {recording: PATH}``: the operator input and the work environment (``op_*`` and
-  ``env_*`` columns, the scenario faults ``env_faults`` with them) of a recording: a rosbag2
-  folder or MCAP file of the graph (read with ``mwm_bringup.analysis.load_columns``) or a time
-  series CSV (``mwm-sim run --out`` or ``mwm-analyze``'s ``timeseries.csv``). The input of
-  row k is played at the row's machine time ``t`` (since the first row), held until the next
-  row. In a recording of the graph (its rows have ``stamp_ns``) the input recorded with state k
-  is the answer to state k-1, so the replay plays it one row earlier: the answer given to state
-  k is the one the recorded run gave.
+* ``replay: {recording: PATH}``: the operator input and the work environment (the scenario
+  faults ``WorkEnvironment.faults`` with it) of a recording: a rosbag2 folder or MCAP file of
+  the graph (its ``operator_input`` and ``work_environment`` messages, each played at its stamp
+  since the first ``machine_state``: in the lockstep the answer to the state of t_k is stamped
+  t_k), or a time series CSV (``mwm-sim run --out``'s or ``mwm-analyze``'s
+  ``timeseries.csv``: the ``op_*``/``env_*`` columns of row k at its ``t`` since the first row;
+  in mwm-analyze's, whose rows have ``stamp_ns``, row k holds the answer to state k-1, so it is
+  played one row earlier). Each input holds until the next.
 * ``replay: {can_log: PATH}``: the OPI1 (operator inputs) frames of a CAN log in one of
   python-can's formats (``.asc``, ``.blf``, ``.csv``, ``.trc``, ``.log``; ``can.LogReader``),
   decoded with the project's DBC (``mwm_can_bridge/dbc/mwm_j1939.dbc``) into operator inputs,
@@ -29,6 +29,7 @@ scenario gets one placeholder neutral segment. A relative PATH is relative to th
 from __future__ import annotations
 
 import bisect
+import importlib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -90,9 +91,7 @@ def parse_replay(ctx: Any, top: Any) -> ReplaySource | None:
     if not p.exists():
         raise ctx.fail(d, kind, f"'{kind}': {raw} does not exist")
     if kind == "can_log" and p.suffix.lower() not in CAN_LOG_SUFFIXES:
-        raise ctx.fail(
-            d, kind, f"'can_log': {raw}: not a CAN log ({', '.join(CAN_LOG_SUFFIXES)})"
-        )
+        raise ctx.fail(d, kind, f"'can_log': {raw}: not a CAN log ({', '.join(CAN_LOG_SUFFIXES)})")
     return ReplaySource(kind, str(p), d.line)
 
 
@@ -112,29 +111,73 @@ class Track:
         return self.t[-1] if self.t else 0.0
 
 
-def _columns_of(path: Path) -> dict[str, Sequence[Any]]:
-    if path.suffix.lower() == ".csv":
-        import pandas as pd
+def _csv_columns(path: Path) -> Mapping[str, Sequence[Any]]:
+    import pandas as pd
 
-        df = pd.read_csv(path, keep_default_na=False)
-        return {str(k): df[k].tolist() for k in df.columns}
-    try:
-        from mwm_bringup.analysis import load_columns
+    df = pd.read_csv(path, keep_default_na=False)
+    return {str(k): list(df[k].tolist()) for k in df.columns}
+
+
+def track_from_recording(path: Path) -> Track:
+    """The operator inputs and environments of a recording of the graph, at their stamps.
+
+    In the lockstep the driver stamps its answer to the state of machine time t_k with t_k, so
+    each input is played at its stamp since the first state (in real time: since the first
+    state too, the stamps then being the machine clock). Read by stamp, not by arrival: the
+    recorder may receive an answer after the next state."""
+    try:  # mwm_bringup reads recordings (it depends on this package, not the other way)
+        bagcheck = importlib.import_module("mwm_bringup.bagcheck")
+        bagio = importlib.import_module("mwm_bringup.bagio")
     except ImportError as exc:  # pragma: no cover - part of the workspace
         raise ReplayError(f"{path}: reading a recording needs mwm_bringup ({exc})") from None
+    from mwm_common.ros_messages import msg_to_dict
+
     try:
-        cols, _counts = load_columns(path)
+        rec = bagcheck.open_recording(path)
+        ts = bagio.typestore()
+        t0: int | None = None
+        ops: dict[int, OperatorInput] = {}
+        envs: dict[int, WorkEnvironment] = {}
+        for topic, _t, raw in rec.messages:
+            base = topic.rsplit("/", 1)[-1]
+            if base not in ("machine_state", "operator_input", "work_environment"):
+                continue
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+            stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+            if base == "machine_state":
+                t0 = stamp if t0 is None else min(t0, stamp)
+            elif base == "operator_input":
+                ops.setdefault(stamp, OperatorInput.from_dict(msg_to_dict(msg)))
+            else:
+                envs.setdefault(stamp, WorkEnvironment.from_dict(msg_to_dict(msg)))
     except Exception as exc:  # noqa: BLE001 - every reader error becomes one line
-        raise ReplayError(f"{path}: cannot read the recording: {exc}") from None
-    return cols
+        raise ReplayError(
+            f"{path}: cannot read the recording: {' '.join(str(exc).split())}"
+        ) from None
+    if t0 is None or not ops:
+        raise ReplayError(f"{path}: no machine_state and operator_input in the recording")
+    times = sorted(ops)
+    env_times = sorted(envs)
+    out_env: list[WorkEnvironment] = []
+    j, cur = 0, envs[env_times[0]] if env_times else WorkEnvironment()
+    for s_ns in times:  # the environment in force at each input's stamp
+        while j < len(env_times) and env_times[j] <= s_ns:
+            cur = envs[env_times[j]]
+            j += 1
+        out_env.append(cur)
+    return Track(
+        tuple((s_ns - t0) * 1e-9 for s_ns in times),
+        tuple(ops[s_ns] for s_ns in times),
+        tuple(out_env),
+    )
 
 
 def track_from_columns(cols: Mapping[str, Sequence[Any]], source: str = "") -> Track:
-    """The replay track of a time series (mwm-sim's or a recording's columns)."""
+    """The replay track of a time series (mwm-sim's columns, or mwm-analyze's)."""
     if not cols.get("t") or "op_direction" not in cols:
         raise ReplayError(f"{source}: no operator input in this time series (op_* columns)")
     n = len(cols["t"])
-    shift = 1 if "stamp_ns" in cols else 0  # graph recording: the input answers the last state
+    shift = 1 if "stamp_ns" in cols else 0  # mwm-analyze: a row has the answer to the last state
     t0 = float(cols["t"][0])
     ts, ops, envs = [], [], []
     op_keys = [k for k in OperatorInput.keys("op_", stamp=False) if k in cols]
@@ -165,21 +208,22 @@ def track_from_can_log(path: Path, dbc: str = "") -> Track:
     pgn = codec.message("OPI1").pgn
     ts: list[float] = []
     ops: list[OperatorInput] = []
+    t_first = 0.0
     try:
         reader = can.LogReader(str(path))
         for msg in reader:
             if not msg.is_extended_id or msg.is_error_frame or msg.is_remote_frame:
                 continue
-            if (msg.arbitration_id >> 8) & 0x3FFFF != pgn:
-                continue
             try:
                 d = codec.decode(msg.arbitration_id, bytes(msg.data))
-            except CodecError:
+            except CodecError:  # not a frame of the DBC (another PGN, a bad length)
                 continue
-            if ts and msg.timestamp - t_first < ts[-1]:
-                continue  # out of order: keep the track monotonic
+            if d.name != "OPI1":
+                continue
             if not ts:
                 t_first = msg.timestamp
+            elif msg.timestamp - t_first < ts[-1]:
+                continue  # out of order: keep the track monotonic
             ts.append(msg.timestamp - t_first)
             ops.append(operator_from_signals(d))
     except (OSError, ValueError) as exc:
@@ -193,7 +237,9 @@ def load_track(src: ReplaySource) -> Track:
     p = Path(src.path)
     if src.kind == "can_log":
         return track_from_can_log(p)
-    return track_from_columns(_columns_of(p), str(p))
+    if p.suffix.lower() == ".csv":
+        return track_from_columns(_csv_columns(p), str(p))
+    return track_from_recording(p)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -270,4 +316,6 @@ class ReplayDriver:
             return DriverStep(
                 self.final_input(), env, t, route_s, n, "done", 0.0, True, self.status
             )
-        return DriverStep(self.track.op[i], env, t, route_s, 0, "replay", math.inf, False, "running")
+        return DriverStep(
+            self.track.op[i], env, t, route_s, 0, "replay", math.inf, False, "running"
+        )
