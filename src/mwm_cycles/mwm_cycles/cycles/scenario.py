@@ -28,11 +28,13 @@ from typing import Any
 
 import yaml
 
+from mwm_common.faults import ScheduledFault
 from mwm_plant.machine import default_facts
 from mwm_plant.physics import TERRAINS
 
 from .expect import Expectation, parse_expect
 from .replay import ReplaySource, parse_replay
+from .scenario_faults import parse_faults_list
 from .thesis import ThesisRef, lookup
 
 DRIVE_MODES = ("normal", "optimal")
@@ -222,6 +224,7 @@ class Scenario:
     thesis: ThesisRef | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<string>"
+    faults: tuple[ScheduledFault, ...] = ()  # scenario_faults.py
     expect: tuple[Expectation, ...] = ()  # the verdicts (expect.py)
     replay: ReplaySource | None = None  # a recorded drive played back (replay.py)
 
@@ -256,6 +259,7 @@ TOP_KEYS: dict[str, str] = {
     "operator": "operator model settings (see OperatorSettings)",
     "segments": "list of segments (at least one)",
     "events": "list of work events (optional)",
+    "faults": "list of faults by time, path position or trigger (optional; 'Fault injection')",
     "expect": "list of expectations: the test's verdict on the run (expect.py)",
     "replay": "{recording: PATH} or {can_log: PATH}: play a recorded drive back (replay.py)",
 }
@@ -604,6 +608,7 @@ def parse_scenario(
         thesis=thesis,
         parameters=params,
         source=source,
+        faults=parse_faults_list(ctx, top),
         expect=parse_expect(ctx, top),
         replay=replay,
     )
