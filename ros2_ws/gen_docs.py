@@ -95,6 +95,18 @@ def _scenario_fault_keys() -> str:
     return markdown_keys()
 
 
+def _expect_keys() -> str:
+    from mwm_cycles.cycles.expect import markdown_keys
+
+    return markdown_keys()
+
+
+def _replay_keys() -> str:
+    from mwm_cycles.cycles.replay import markdown_keys
+
+    return markdown_keys()
+
+
 DOCS: list[Doc] = [
     Doc("src/mwm_hst_controller/config/controller.yaml", _controller_yaml),
     Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
@@ -105,6 +117,8 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _driver_table, "driver_node parameters"),
     Doc("src/mwm_cycles/README.md", _fault_catalogue, "fault catalogue"),
     Doc("src/mwm_cycles/README.md", _scenario_fault_keys, "scenario fault keys"),
+    Doc("src/mwm_cycles/README.md", _expect_keys, "expect keys"),
+    Doc("src/mwm_cycles/README.md", _replay_keys, "replay keys"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
 ]
 

@@ -1,7 +1,9 @@
 """`mwm-test`: run scenarios with expectations as tests: one line each, JUnit XML, a report.
 
     mwm-test [SUITE_OR_SCENARIO ...] [--controller node|loop|can] [--offline]
-             [--junit FILE] [--report DIR] [--out DIR] [--can-params FILE] [--graph-arg ARG]
+             [--junit FILE] [--report DIR] [--out DIR]
+             [--can-interface I --can-channel C --can-bitrate B | --can-hub | --can-params F]
+             [--ecu CMD] [--graph-arg ARG]
 
 With no argument it runs the shipped fault suite (``mwm_cycles/scenarios/faults/suite.yaml``).
 A SUITE is a YAML file ``{name, description, tests: [scenario files, relative to the suite]}``;
@@ -13,7 +15,8 @@ same physics, controller and fault code as the graph, no ROS, deterministic; wha
 without it each scenario runs through ``mwm-graph`` and is judged on its recording:
 ``--controller node`` (default: the built-in controller node, lockstep), ``loop`` (the built-in
 controller as an ECU on the bus through the CAN bridge, real time) or ``can`` (your ECU on the
-bus, real time; ``--can-params`` is the bridge's parameter file with your interface). Tests that
+bus, real time; ``--can-interface/--can-channel/--can-bitrate``, ``--can-hub``,
+``--can-params``, ``--ecu`` go to mwm-graph as they are). Tests that
 need the bus (``can.*`` faults, ``dtc`` expectations) are skipped offline and with ``node``.
 
 Exit codes: 0 every test passed and the runs' health is ok; 1 a test failed or could not be
@@ -232,16 +235,19 @@ def run_live(
         return Run({}, "", error=f"recording {bag}: {exc}")
     cols[_dtc()] = dtc_column(rec, [int(s) for s in cols.get("stamp_ns", [])])
     status = ""
+    driver: dict[str, Any] = {}
     if summary_file.is_file():
         try:
-            status = str(json.loads(summary_file.read_text()).get("status", ""))
+            driver = json.loads(summary_file.read_text())
+            status = str(driver.get("status", ""))
         except (OSError, ValueError):
             status = ""
     if not status:
         status = f"failed: no driver summary (mwm-graph exit code {proc.returncode}: {tail})"
-    health, reasons = health_of(summary)
-    if proc.returncode != 0 and not reasons and status == "completed":
-        health, reasons = "degraded", [f"mwm-graph exited with {proc.returncode}: {tail}"]
+    # the run's health verdict: mwm-graph's (in the driver's summary), else the recording's
+    health, reasons = health_of(driver if "health" in driver else summary)
+    if proc.returncode == EXIT_DEGRADED and health == "ok":
+        health, reasons = "degraded", [f"mwm-graph exited with 3 (degraded): {tail}"]
     return Run(cols, status, health, reasons)
 
 
@@ -476,12 +482,22 @@ def _main(argv: list[str] | None) -> int:
     ap.add_argument("--report", default="", help="write report.md and plots to DIR")
     ap.add_argument("--out", default="", help="keep the live runs' recordings and logs in DIR")
     ap.add_argument("--can-params", default="", help="the CAN bridge's parameter file (loop/can)")
+    for opt, what in (
+        ("--can-interface", "python-can interface of the bus, e.g. socketcan"),
+        ("--can-channel", "its channel, e.g. can0"),
+        ("--can-bitrate", "its bit rate [bit/s]"),
+        ("--ecu", "command that starts your ECU program with the graph"),
+    ):
+        ap.add_argument(opt, default="", help=f"{what} (passed to mwm-graph)")
+    ap.add_argument(
+        "--can-hub", action="store_true", help="the user-space CAN hub as the bus (mwm-graph)"
+    )
     ap.add_argument(
         "--graph-arg",
         action="append",
         default=[],
         metavar="ARG",
-        help="an extra mwm-graph argument, e.g. --graph-arg=--can-hub=localhost:54701",
+        help="an extra mwm-graph argument, e.g. --graph-arg=--plant-params=my_plant.yaml",
     )
     a = ap.parse_args(argv)
     if a.offline and a.controller != "node":
@@ -490,7 +506,16 @@ def _main(argv: list[str] | None) -> int:
     suites = [load_suite(n) for n in names]
     suite_name = suites[0].name if len(suites) == 1 else "+".join(s.name for s in suites)
     backend = "offline" if a.offline else a.controller
-    graph_args = [*(["--can-params", a.can_params] if a.can_params else []), *a.graph_arg]
+    graph_args: list[str] = []
+    for opt in ("can_params", "can_interface", "can_channel", "can_bitrate", "ecu"):
+        if getattr(a, opt):
+            graph_args += ["--" + opt.replace("_", "-"), str(getattr(a, opt))]
+    graph_args += ["--can-hub"] if a.can_hub else []
+    if graph_args and (a.offline or a.controller == "node"):
+        raise UsageError("the CAN options are for the bus backends: --controller loop or can")
+    if a.graph_arg and a.offline:
+        raise UsageError("--graph-arg is for the live runs through mwm-graph, not --offline")
+    graph_args += a.graph_arg
     stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%S")
     t0 = time.perf_counter()
     results: list[TestOutcome] = []

@@ -46,8 +46,9 @@ ENTRY_KEYS: dict[str, str] = {
     "name": "label of the test step (default: SIGNAL CONDITION)",
     "signal": "column of the time series (MachineState field, op_*, cmd_*, ctl_*, env_*, dtc)",
     "abs": "compare |signal| instead of the signal (default false)",
-    "after": "anchor where the window starts (default start; see ANCHORS)",
-    "until": "anchor where the window ends (default: the end of the run)",
+    "after": "anchor where the window starts (default start; the anchors below)",
+    "until": "anchor where the window ends, its sample excluded (default, or when it never "
+    "comes: the end of the run)",
     "within_s": "[s] reaches and stays: holds from some time <= anchor + within_s to the end",
     "seen_within_s": "[s] at some time: holds at one sample or more in [anchor, + this]",
     "for_s": "[s] the window lasts this long (from the anchor, or from when it was reached)",
@@ -539,3 +540,14 @@ def fault_names_of(scenario: Any) -> dict[str, str]:
         if name and fault is not None:
             out[name] = fault.key
     return out
+
+
+def markdown_keys() -> str:
+    """The vocabulary as Markdown tables (the package README, generated)."""
+    rows = ["| key | meaning |", "|---|---|"]
+    rows += [f"| `{k}` | {v.replace('|', chr(92) + '|')} |" for k, v in ENTRY_KEYS.items()]
+    rows += ["", "| condition (exactly one) | meaning |", "|---|---|"]
+    rows += [f"| `{k}` | {v.replace('|', chr(92) + '|')} |" for k, v in CONDITIONS.items()]
+    rows += ["", "| anchor (`after`, `until`) | time |", "|---|---|"]
+    rows += [f"| `{k}` | {v} |" for k, v in ANCHORS.items()]
+    return "\n".join(rows)

@@ -319,3 +319,10 @@ class ReplayDriver:
         return DriverStep(
             self.track.op[i], env, t, route_s, 0, "replay", math.inf, False, "running"
         )
+
+
+def markdown_keys() -> str:
+    """The ``replay:`` keys as a Markdown table (the package README, generated)."""
+    rows = ["| key (exactly one) | meaning |", "|---|---|"]
+    rows += [f"| `{k}` | {v} |" for k, v in REPLAY_KEYS.items()]
+    return "\n".join(rows)
