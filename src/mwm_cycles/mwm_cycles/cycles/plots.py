@@ -63,6 +63,29 @@ def _work_panels(c: Mapping[str, Sequence[Any]]) -> list[tuple[str, list[tuple[s
     ]
 
 
+def _fault_panels(
+    c: Mapping[str, Sequence[Any]],
+) -> list[tuple[str, list[tuple[str, list[float]]]]]:
+    """One panel with a bar per fault (TARGET.MODE) that was active in the run: fault i is
+    drawn at i + 0.8 while active, at i otherwise; no panel without faults."""
+    texts = c.get("active_faults") or []
+    keys: dict[str, None] = {}
+    for text in dict.fromkeys(texts):
+        for part in str(text).split(";"):
+            if part:
+                keys[part.partition("=")[0]] = None
+    if not keys:
+        return []
+    lines = []
+    for i, key in enumerate(keys):
+        active = [
+            i + (0.8 if any(p.partition("=")[0] == key for p in str(t).split(";")) else 0.0)
+            for t in texts
+        ]
+        lines.append((key, active))
+    return [("faults active", lines)]
+
+
 def _figure(
     x: Sequence[float],
     xlabel: str,
@@ -99,7 +122,7 @@ def plot_run(columns: Mapping[str, Sequence[Any]], title: str, plot_dir: Path) -
     """Write the figures of one run; returns the files written."""
     if not columns or not columns.get("t"):
         return []
-    panels = _panels(columns) + _work_panels(columns)
+    panels = _panels(columns) + _work_panels(columns) + _fault_panels(columns)
     return [
         _figure(columns["t"], "time [s]", panels, title, plot_dir / "time.png"),
         _figure(columns["route_s"], "path [m]", panels, title, plot_dir / "path.png"),
