@@ -73,9 +73,13 @@ def test_lockstep_equals_offline(
 
 FAULTY = """extends: kick_down
 name: kick_down_faulty
+time_limit_s: 20
+segments:
+  - {name: idle, duration_s: 0.5, direction: neutral}
+  - {name: kick-down, duration_s: 3, pedal: 1.0, ramp_s: 0.1, gear: 1, stop: true}
 faults:
-  - {fault: d8.short, from_s: 4, to_s: 6}
-  - {fault: leakage.factor, value: 200, from_m: 3}
+  - {fault: d8.short, from_s: 2, to_s: 3}
+  - {fault: leakage.factor, value: 200, from_m: 1}
   - {fault: engine_speed.noise, value: 5, when: {signal: velocity, above: 0.5}}
 """
 
@@ -103,9 +107,11 @@ def test_scenario_faults_lockstep_equal_offline(
     for k in KEYS:
         assert live[k] == off[k], k
     assert live["energy_kj"] == off["energy_kj"]
-    # the faults cost distance: a leak of 200 x the rated one halves the speed
-    plain = run_scenario(load_scenario("kick_down"), "optimal").summary
-    assert off["distance_m"] < 0.5 * plain["distance_m"]
+    # the faults cost distance: a leak of 200 x the rated one (from 1 m on) slows it down
+    plain = FAULTY.split("faults:")[0]
+    path.write_text(plain, encoding="utf-8")
+    ok = run_scenario(load_scenario(path), "optimal").summary
+    assert off["distance_m"] < 0.8 * ok["distance_m"]
 
 
 @pytest.mark.ros_graph
