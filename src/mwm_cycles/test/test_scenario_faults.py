@@ -139,7 +139,7 @@ def test_time_path_and_trigger_faults_reach_the_plant_when_due() -> None:
 
 
 def test_engine_speed_not_available_puts_the_controller_in_its_safe_state() -> None:
-    """engine_speed.not_available from 5 s while driving at ~1.1 m/s: the controller reads NaN
+    """engine_speed.not_available from 5 s while driving at ~1.4 m/s: the controller reads NaN
     from the state of 5.01 s (the plant's set of the environment of 5.00 s), holds the last
     plausible reading for the 0.1 s debounce and trips at 5.11 s: pump currents 0 (neutral),
     park brake applied, engine to idle; the swashplate is at neutral within the servo's time
