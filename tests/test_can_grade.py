@@ -10,7 +10,8 @@ park brake released). Both machines drive uphill; then
 * machine ``killed``: can_bridge_node is SIGKILLed -> the plant's own watchdog (no command for
   command_timeout_s) -> currents 0, park brake applied.
 
-Each must stay within 1 cm of the point where it came to rest for 60 s of machine time (without
+Each must stay within 1 cm of the point where it came to rest for 20 s of machine time (the 60 s
+hold of the physics: src/mwm_plant/test/test_park_brake.py; without
 a park brake the machine crept back 0.14 m in 10 s here, issue 11). Afterwards the ECU of
 ``silent`` drives again and sends an emergency stop: 0 mA with 25 kN m on both axles, above the
 plant's brake limit; the plant must apply its maximum brake torque (not reject the command) and
@@ -32,7 +33,7 @@ from helpers.procs import DomainIdAllocator, ManagedProcess, ProcessGroup, ros_e
 from helpers.workspace import Workspace
 
 SLOPE = 0.2450  # rad, 25 % grade
-HOLD_S = 60.0  # s of machine time
+HOLD_S = 20.0  # s of machine time (the wiring; the physics' 60 s hold is tested offline)
 CREEP_LIMIT = 0.01  # m
 ESTOP_NM = 25000.0  # N m per axle, above the plant's limit
 ECU_SA = 0x27
@@ -194,7 +195,9 @@ def grade_run(workspace: Workspace, domain_ids: DomainIdAllocator) -> Iterator[d
             m.wait(lambda m=m: rest_point(m.states(), m.marks["lost"]) is not None, 20, "rest")
         for m in machines.values():
             rest = rest_point(m.states(), m.marks["lost"])
-            m.wait(lambda m=m, r=rest: m.now() >= r.sim_time + HOLD_S + 0.05, 90, "60 s hold")
+            m.wait(
+                lambda m=m, r=rest: m.now() >= r.sim_time + HOLD_S + 0.05, 90, f"{HOLD_S:g} s hold"
+            )
             results[m.name] = hold_figures(m.states(), m.marks["lost"])
         s = machines["silent"]
         results["silent_last_command"] = s.probe.commands[-1]

@@ -79,10 +79,11 @@ def test_silent_cab_neutral_and_hold(
         assert d["operator_input_timeout"] == "True"
 
 
-# --- every safe state holds the machine: 25 % grade, 60 s of machine time (issue 11, 1) ------
+# --- every safe state holds the machine: 25 % grade, 20 s of machine time (issue 11, 1) ------
+# (the wiring of each safe state; the 60 s hold of the physics: mwm_plant test_park_brake.py)
 
 GRADE = 0.2450  # [rad] 25 % grade (atan 0.25)
-HOLD_S = 60.0  # [s] machine time the machine must stay where it stopped
+HOLD_S = 20.0  # [s] machine time the machine must stay where it stopped
 HOLD_TOL = 0.01  # [m]
 
 
@@ -98,7 +99,7 @@ def _hold_report(states: list[Any], t_from: float, full_torque: float) -> tuple[
         and abs(s.velocity) < 1e-3
     )
     window = [s for s in after if stop.sim_time <= s.sim_time <= stop.sim_time + HOLD_S]
-    assert window[-1].sim_time >= stop.sim_time + HOLD_S - 0.05, "not 60 s of machine time"
+    assert window[-1].sim_time >= stop.sim_time + HOLD_S - 0.05, f"not {HOLD_S:g} s of machine time"
     return stop, max(abs(s.position - stop.position) for s in window)
 
 
@@ -107,11 +108,11 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
     procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
 ) -> None:
     """Two machines on a 25 % grade at once (one graph each, run side by side to share the
-    60 s window): (a) /kill: the machine stands in neutral on the hold brake (creeping back:
+    hold window): (a) /kill: the machine stands in neutral on the hold brake (creeping back:
     the hold torque is sized for 15 %), controller_node is killed (SIGKILL), the plant's
     watchdog applies the park brake; (b) /cab: the machine drives uphill, the operator input
     stops, after operator_timeout_s the controller commands neutral, hold brake and park brake.
-    Each must stay within 1 cm of where it stopped for 60 s of machine time."""
+    Each must stay within 1 cm of where it stopped for HOLD_S of machine time."""
     from mwm_plant.physics import load_params
 
     full = float(load_params()["wheels.park_brake_torque_nm"])
@@ -180,9 +181,10 @@ def test_safe_states_hold_the_machine_on_25_percent_grade(
     stop_b, moved_b = _hold_report(b.states, t_b, full)
     print(
         f"(a) controller killed at t = {t_a:.2f} s (crept {creep * 1000:.1f} mm back before): "
-        f"held from t = {stop_a.sim_time:.2f} s, moved at most {moved_a * 1000:.3f} mm in 60 s; "
+        f"held from t = {stop_a.sim_time:.2f} s, moved at most {moved_a * 1000:.3f} mm "
+        f"in {HOLD_S:g} s; "
         f"(b) operator lost at t = {t_b:.2f} s: held from t = {stop_b.sim_time:.2f} s, "
-        f"moved at most {moved_b * 1000:.3f} mm in 60 s"
+        f"moved at most {moved_b * 1000:.3f} mm in {HOLD_S:g} s"
     )
     assert creep < -1e-4  # without the park brake it crept back on the hold brake
     assert stop_a.sim_time - t_a < 2.0 and stop_b.sim_time - t_b < 3.0

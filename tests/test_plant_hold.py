@@ -18,6 +18,9 @@ pytestmark = pytest.mark.ros_graph
 
 GRADE_25 = math.atan(0.25)  # 0.2450 rad
 RPM = math.pi / 30.0
+# [s] machine time held: the live wiring (watchdog -> park brake); the 60 s hold of the physics
+# is src/mwm_plant/test/test_park_brake.py (offline, exact). Creep without the brake: 14 mm/s.
+HOLD_S = 20.0
 
 
 @pytest.fixture
@@ -32,7 +35,8 @@ def test_killed_commander_leaves_the_machine_held_on_25_percent(
 ) -> None:
     """Drive up the grade for 3 s, then stop publishing as a killed controller or bridge does:
     after the 0.1 s watchdog the pump returns to neutral and the park brake engages (0.5 s);
-    from then on the machine does not move by 1 cm in 60 s of machine time. Without the park
+    from then on the machine does not move by 1 cm in 20 s of machine time (the 60 s hold of the
+    physics itself: src/mwm_plant/test/test_park_brake.py). Without the park
     brake it crept back 0.14 m in 10 s (issue 11)."""
     spawn_node(
         procs,
@@ -60,11 +64,11 @@ def test_killed_commander_leaves_the_machine_held_on_25_percent(
     held = probe.states[-1]
     assert held.park_brake_applied and held.park_brake_torque == pytest.approx(20000.0)
     assert held.pump_displacement_ratio == pytest.approx(0.0, abs=1e-3)
-    probe.wait_for(lambda: probe.states[-1].sim_time > held.sim_time + 60.0, timeout=75)
+    probe.wait_for(lambda: probe.states[-1].sim_time > held.sim_time + HOLD_S, timeout=HOLD_S + 15)
     after = [s for s in probe.states if s.sim_time >= held.sim_time]
     drift = max(abs(s.position - held.position) for s in after)
-    print(f"held at {held.position:.4f} m; largest drift over 60 s: {drift * 1e3:.4f} mm")
-    assert after[-1].sim_time - held.sim_time >= 60.0
+    print(f"held at {held.position:.4f} m; largest drift over {HOLD_S:g} s: {drift * 1e3:.4f} mm")
+    assert after[-1].sim_time - held.sim_time >= HOLD_S
     assert drift < 0.01
     d = probe.last_diag()
     assert d["command_timeout"] == "True" and d["park_brake_applied"] == "True"
