@@ -173,6 +173,8 @@ class CanFaults:
     def send(self, frame: can.Message, now: float, send: Callable[[can.Message], bool]) -> bool:
         """Send ``frame`` through ``send`` as the faults allow. True when it went out (or is
         held back to go out later); False when bus-off or lost (the caller counts it)."""
+        if not self.bus_off and not self._by_pgn:
+            return send(frame)
         with self._lock:
             if self.bus_off:
                 self.counts["bus_off_tx_dropped"] += 1
@@ -184,6 +186,8 @@ class CanFaults:
 
     def receive(self, frame: can.Message, now: float) -> can.Message | None:
         """The received frame as the faults make it (None: lost, held back or bus-off)."""
+        if not self.bus_off and not self._by_pgn:
+            return frame  # no fault: no lock on the receive path
         with self._lock:
             if self.bus_off:
                 self.counts["bus_off_rx_dropped"] += 1
