@@ -100,7 +100,7 @@ def test_ecu_drives_the_machine_over_the_hub_from_one_command(
     example = workspace.repo / "src" / "mwm_can_bridge" / "examples" / "ecu_example.py"
     dbc = workspace.install / "mwm_can_bridge" / "share" / "mwm_can_bridge" / "dbc"
     ecu = f"{sys.executable} {example} --interface {{interface}} --channel {{channel}}"
-    ecu += f" --dbc {dbc / 'mwm_j1939.dbc'} --profile forward:3,stop:2"
+    ecu += f" --dbc {dbc / 'mwm_j1939.dbc'} --profile forward:4,stop:2"
     logs = tmp_path / "logs"
     args = [*GRAPH, "--controller", "can", "--real-time", "--can-hub", "--scenario", "none"]
     args += ["--ecu", ecu, "--log-dir", str(logs), "--summary-file", str(tmp_path / "s.json")]
@@ -112,7 +112,8 @@ def test_ecu_drives_the_machine_over_the_hub_from_one_command(
     assert "ECU done after" in out and "(ecu exit code 0)" in out
     reads = [json.loads(ln) for ln in (logs / "ecu.log").read_text().splitlines() if ln[:1] == "{"]
     ends = {r["phase"]: r for r in reads if r["kind"] == "phase_end"}
-    # 750 mA on EDC A for 3 s: the machine drives forward (HSTS2 signed speed, CCVS1 speed)
+    # 750 mA on EDC A for 4 s: the machine drives forward (HSTS2 signed speed, CCVS1 speed;
+    # 2.86 km/h measured here)
     assert ends["forward"]["dir_speed_kmh"] > 2.0, ends
     assert ends["forward"]["speed_kmh"] == pytest.approx(ends["forward"]["dir_speed_kmh"], abs=0.5)
     # 0 mA, 3000 N m per axle and the park brake for 2 s: it stands

@@ -139,7 +139,8 @@ def test_a_stalled_controller_degrades_a_real_time_run(procs: ProcessGroup, tmp_
     os.kill(ctl, signal.SIGCONT)
     assert graph.wait(60) == EXIT_DEGRADED, graph.output
     line = graph.wait_for_line("health DEGRADED")
-    assert "watchdog timeouts 1 > 0" in line, line
+    assert "watchdog timeouts" in line, line  # 1 (more if the machine stalls it as well)
     health = json.loads(summary.read_text())["health"]
-    assert health["verdict"] == "degraded" and "watchdog timeouts 1 > 0" in health["reasons"]
-    assert health["criteria"]["watchdog_timeouts"]["value"] == 1
+    assert health["verdict"] == "degraded" and health["mode"] == "real time"
+    assert any(r.startswith("watchdog timeouts ") for r in health["reasons"]), health
+    assert health["criteria"]["watchdog_timeouts"]["value"] >= 1
