@@ -2,12 +2,14 @@
 CAN bridge in ECU mode pointed at it, the example ECU (``--ecu``, knowing only the DBC) drives
 the machine forward and stops it; the refusals (one line, exit 2) before any node starts; a
 bridge whose bus does not open fails the run promptly with its last lines; the precedence of
-the bus settings (mwm_bringup.canbus)."""
+the bus settings (mwm_bringup.canbus); the two bridges of ``--controller loop`` on one bus, in
+process."""
 
 from __future__ import annotations
 
 import ast
 import json
+import math
 import subprocess
 import sys
 import time
@@ -72,6 +74,59 @@ def test_bus_settings_precedence(tmp_path: Path) -> None:
     assert bus.sources == {"interface": HUB, "channel": HUB, "bitrate": CLI}
     with pytest.raises(ValueError, match="bitrate"):
         resolve_can_bus(bitrate=5, pycan={})
+
+
+def test_loop_mirror_to_ecu_bridge_through_a_fault() -> None:
+    """mwm-graph --controller loop: the mirror bridge (graph.LOOP_MIRROR_PARAMETERS) and the
+    ECU-mode bridge on one bus claim their addresses without contention, the controller's
+    command comes out of the ECU bridge as it went in, and an HCMD1 lost on the way makes the
+    ECU bridge's own timeout give 0 mA with the park brake applied."""
+    from mwm_bringup.graph import LOOP_MIRROR_PARAMETERS
+    from mwm_can_bridge.j1939 import find_default_dbc
+    from mwm_can_bridge.j1939.bridge import J1939Bridge
+    from mwm_can_bridge.j1939.codec import J1939Codec
+    from mwm_can_bridge.j1939.mapping import Command
+    from mwm_can_bridge.params import SCHEMA, settings_from
+
+    codec = J1939Codec(find_default_dbc())
+
+    t = [0.0]
+    out: list[Command] = []
+    ecu = J1939Bridge(codec, settings_from(SCHEMA.defaults()).config, lambda m: True, out.append)
+    mirror_cfg = settings_from({**SCHEMA.defaults(), **LOOP_MIRROR_PARAMETERS}).config
+    mirror = J1939Bridge(codec, mirror_cfg, lambda m: True)
+    # one bus: what one sends the other receives (a hub does not echo to the sender)
+    ecu._send_fn = lambda m: mirror.handle_frame(m, t[0]) or True  # noqa: SLF001
+    mirror._send_fn = lambda m: ecu.handle_frame(m, t[0]) or True  # noqa: SLF001
+    ecu.start(0.0)
+    mirror.start(0.0)
+    cmd = Command(
+        pump_current_a=0.6, motor_current=0.3, engine_speed_request=180.0, park_brake_release=True
+    )
+
+    def run(dt: float) -> None:
+        end = t[0] + dt
+        while t[0] < end - 1e-12:
+            t[0] += 0.001
+            if round(t[0] * 1000) % 10 == 0:  # the controller at 100 Hz
+                mirror.update_command(cmd, t[0])
+            ecu.poll(t[0])
+            mirror.poll(t[0])
+
+    run(0.5)
+    claimers = [*ecu.claimers.values(), *mirror.claimers.values()]
+    assert sorted(c.address for c in claimers) == [0x00, 0x03, 0x05, 0x27, 0x80, 0x83]
+    assert all(c.can_transmit(t[0]) for c in claimers)  # all claimed, no contention
+    assert ecu.events["address_conflict"] == mirror.events["address_conflict"] == 0
+    got = out[-1]
+    assert (got.pump_current_a, got.motor_current) == pytest.approx((0.6, 0.3))
+    rpm_bit = 0.125 * 2 * math.pi / 60  # TSC1's resolution, 0.125 rpm
+    assert got.engine_speed_request == pytest.approx(180.0, abs=rpm_bit)
+    assert got.park_brake_release
+    ecu.canfaults.update("can.HCMD1.lost=1", t[0])
+    run(0.1)
+    assert out[-1].pump_current_a == 0.0 and not out[-1].park_brake_release
+    assert ecu.rxcmd["HCMD1"].timeouts == 1
 
 
 @pytest.mark.ros_graph
