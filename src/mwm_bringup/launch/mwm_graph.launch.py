@@ -25,15 +25,25 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from mwm_bringup.canbus import resolve_can_bus
-from mwm_bringup.graph import GraphConfig, LockstepRefused, graph_nodes, remappings
+from mwm_bringup.graph import (
+    GraphConfig,
+    LockstepRefused,
+    graph_nodes,
+    remappings,
+    scenario_problem,
+)
 from mwm_bringup.machine_check import graph_mismatches
 
 ARGS = {
     "namespace": ("", "namespace of this machine's nodes, e.g. /machine2"),
-    "scenario": ("mode_b", "scenario name or file; '' = no driver"),
+    "scenario": ("mode_b", "scenario name or file; 'none' (or '') = no driver"),
     "drive_mode": ("", "normal | optimal | '' (as the scenario says)"),
     "lockstep": ("true", "true: deterministic sim-time lockstep; false: real time"),
-    "controller": ("node", "node: controller_node; can: CAN bridge, an ECU on the bus drives"),
+    "controller": (
+        "node",
+        "node: controller_node; can: CAN bridge, an ECU on the bus drives; loop: controller_node "
+        "as an ECU on the bus (can and loop: lockstep:=false)",
+    ),
     "plant_params": ("", "plant parameter file ('' = packaged defaults)"),
     "controller_params": ("", "controller parameter file ('' = packaged defaults)"),
     "can_params": ("", "CAN bridge parameter file ('' = packaged defaults)"),
@@ -67,6 +77,9 @@ def _nodes(context, *_args, **_kwargs):
         )
     except LockstepRefused:
         raise RuntimeError(LOCKSTEP_REFUSAL.format(c=v["controller"])) from None
+    problem = scenario_problem(cfg.scenario) if cfg.driver else None
+    if problem:  # before any node starts, naming the shipped scenarios
+        raise RuntimeError(problem.replace("--scenario:", "scenario:="))
     mismatches = graph_mismatches(cfg)
     if mismatches:  # the plant and the controller describe different machines
         raise RuntimeError(mismatches[0])

@@ -156,6 +156,19 @@ def bus_parameters(cfg: GraphConfig) -> dict[str, Any]:
     return out
 
 
+def scenario_problem(name: str) -> str | None:
+    """The one-line problem with a scenario name or file (None: it loads), checked before any
+    node starts: ``--scenario: no scenario 'x' (a path, or one of: ...); 'none' runs without
+    a driver``."""
+    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
+
+    try:
+        load_scenario(name)
+    except (ScenarioError, OSError, ValueError) as exc:
+        return f"--scenario: {' '.join(str(exc).split())}; 'none' runs without a driver"
+    return None
+
+
 def hub_url(port: int) -> str:
     """The python-can 'remote' channel of the hub on ``port``."""
     return f"ws://127.0.0.1:{port}/"

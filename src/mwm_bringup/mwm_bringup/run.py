@@ -50,7 +50,15 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
-from .graph import CONTROLLERS, HUB_NODE, GraphConfig, LockstepRefused, NodeSpec, graph_nodes
+from .graph import (
+    CONTROLLERS,
+    HUB_NODE,
+    GraphConfig,
+    LockstepRefused,
+    NodeSpec,
+    graph_nodes,
+    scenario_problem,
+)
 from .health import EXIT_DEGRADED
 from .machine_check import graph_mismatches
 
@@ -280,17 +288,6 @@ LOCKSTEP_REFUSAL = (
 )
 
 
-def _check_scenario(name: str) -> str | None:
-    """The one-line problem with a scenario name or file (None: it loads)."""
-    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
-
-    try:
-        load_scenario(name)
-    except (ScenarioError, OSError, ValueError) as exc:
-        return f"--scenario: {' '.join(str(exc).split())}; 'none' runs without a driver"
-    return None
-
-
 def _add_health(summary_file: str, verdict: dict[str, object]) -> None:
     """The verdict into the driver's summary JSON, as ``health`` (without a driver: a file of
     its own with only ``health``)."""
@@ -382,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     if cfg.driver:
-        problem = _check_scenario(cfg.scenario)
+        problem = scenario_problem(cfg.scenario)
         if problem:
             print(f"mwm-graph: {problem}", file=sys.stderr)
             return 2
