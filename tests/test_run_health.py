@@ -63,6 +63,8 @@ def test_lockstep_judges_gaps_and_timeouts_not_the_clock() -> None:
     h.add(0.0, PLANT, plant(0.0, 0))
     h.add(3.0, PLANT, plant(30.0, 3000, overruns=50, lockstep_timeouts=0))  # RTF 10
     assert h.verdict()["verdict"] == "ok"
+    # a message lost in lockstep is asked for again (the run stays exact): not judged
+    h.add(3.5, "/controller_node: HST controller", {"machine_state_lost": "9"})
     h.add(4.0, PLANT, plant(40.0, 4000, overruns=50, lockstep_timeouts=1))
     assert h.verdict()["reasons"] == ["lockstep timeouts 1 > 0"]
 

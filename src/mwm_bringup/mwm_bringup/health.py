@@ -67,9 +67,11 @@ BOUNDS: tuple[Bound, ...] = (
     Bound(
         "messages_lost",
         "messages lost before a node's callback (DDS queues; every node's `*_lost` / `*.lost` "
-        "counters, from publication sequence numbers)",
+        "counters, from publication sequence numbers); in lockstep a lost message is asked for "
+        "again and the run stays exact, what the recording lost counts as `state_gaps`",
         0.001,
         share=True,
+        lockstep=False,
     ),
     Bound(
         "state_gaps",
