@@ -59,6 +59,20 @@ def test_bam_frames_and_50ms_spacing() -> None:
     assert not a.tp.send_message(PGN, MSG, 0x03, None, 10.21)
 
 
+def test_bam_after_a_late_poll_keeps_50ms_between_packets() -> None:
+    """A poll 120 ms late sends one packet, not the two that were due: the next one follows
+    50 ms after it (an outside ECU saw 34 ms gaps when a late poll caught up)."""
+    a = End({0x03})
+    assert a.tp.send_message(PGN, MSG, 0x03, None, 10.0)
+    a.take()
+    a.tp.poll(10.170)  # packets 1 and 2 were due at 10.05 and 10.10
+    assert [d[0] for _, d in a.take()] == [1]
+    a.tp.poll(10.219)
+    assert a.take() == []
+    a.tp.poll(10.220)
+    assert [d[0] for _, d in a.take()] == [2]
+
+
 def test_bam_receive_and_t1_timeout() -> None:
     b = End({0x27})
     b.feed(0x1CECFF03, h("20 14 00 03 FF CA FE 00"), 0.0)

@@ -346,10 +346,12 @@ class Transport:
     def poll(self, now: float) -> None:
         for key, s in list(self.tx.items()):
             if s.state is _S.BAM:
-                while s.deadline <= now + 1e-9 and s.next_seq <= s.packets:
+                # one packet per due time, the next bam_interval after this one was sent: a
+                # late poll never sends two packets closer than the standard's 50 ms
+                if s.deadline <= now + 1e-9 and s.next_seq <= s.packets:
                     self._dt(s.source, s.destination, dt_packet(bytes(s.data), s.next_seq))
                     s.next_seq += 1
-                    s.deadline += self.cfg.bam_interval
+                    s.deadline = now + self.cfg.bam_interval
                 if s.next_seq > s.packets:
                     del self.tx[key]
                     self._finish(s, True, "broadcast")
