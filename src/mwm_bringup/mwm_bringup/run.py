@@ -98,8 +98,10 @@ class Proc:
         args: list[str],
         log_dir: Path | None,
         env: dict[str, str] | None = None,
+        echo: bool = False,
     ) -> None:
         self.name = name
+        self.echo = echo  # every output line to the console as "[name] line" (the ECU's)
         self.log: IO[str] | None = None
         if log_dir is not None:
             log_dir.mkdir(parents=True, exist_ok=True)
@@ -140,7 +142,12 @@ class Proc:
                 self.log.flush()
             if "ready" in line.lower() or BRIDGE_UP in line:
                 self.ready.set()
-            if os.environ.get("MWM_GRAPH_VERBOSE") == "1" or "ERROR" in line or "FATAL" in line:
+            if (
+                self.echo
+                or os.environ.get("MWM_GRAPH_VERBOSE") == "1"
+                or "ERROR" in line
+                or "FATAL" in line
+            ):
                 sys.stderr.write(f"[{self.name}] {line}")
 
     def stop(self, timeout: float = 5.0) -> int:
@@ -165,15 +172,16 @@ BRIDGE_UP = "J1939 bridge on"  # the bridge's line once its bus is open
 
 
 def ecu_process(command: str, cfg: GraphConfig, log_dir: Path | None) -> Proc:
-    """The ECU program (a shell command) with the bridges' bus: ``{interface}``,
-    ``{channel}``, ``{bitrate}`` replaced, CAN_INTERFACE / CAN_CHANNEL / CAN_BITRATE set."""
+    """The ECU program (a shell command, run in mwm-graph's working directory) with the
+    bridges' bus: ``{interface}``, ``{channel}``, ``{bitrate}`` replaced, CAN_INTERFACE /
+    CAN_CHANNEL / CAN_BITRATE set; its output is shown on the console as ``[ecu] ...``."""
     bus = {"interface": cfg.can_interface, "channel": cfg.can_channel, "bitrate": cfg.can_bitrate}
     text = command
     for k, v in bus.items():
         text = text.replace("{" + k + "}", str(v))
     env = dict(os.environ)
     env.update({f"CAN_{k.upper()}": str(v) for k, v in bus.items()})
-    return Proc(ECU_NAME, ["/bin/sh", "-c", text], log_dir, env=env)
+    return Proc(ECU_NAME, ["/bin/sh", "-c", text], log_dir, env=env, echo=True)
 
 
 @dataclass

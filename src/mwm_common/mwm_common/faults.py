@@ -267,6 +267,8 @@ def make_fault(target: str, mode: str, value: float | None = None) -> Fault:
 def parse_fault(text: str) -> Fault:
     """``TARGET.MODE[=VALUE]`` -> Fault (FaultError on anything else)."""
     s = text.strip()
+    if "," in s:
+        raise FaultError(f"fault '{s}': separate several faults with ';', not ','")
     name, eq, val = s.partition("=")
     name = name.strip()
     if "." not in name:

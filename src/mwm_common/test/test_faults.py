@@ -75,6 +75,7 @@ def test_merge_keeps_one_fault_per_key_later_wins() -> None:
         ("engine_speed.offset=nan", "out of range"),
         ("stall", "expected TARGET.MODE"),
         ("can.EE C1.lost", "PGN name or number"),
+        ("engine_speed.stuck, edc_a.open", "separate several faults with ';'"),
     ],
 )
 def test_bad_faults_are_one_line_user_errors(text: str, needle: str) -> None:
