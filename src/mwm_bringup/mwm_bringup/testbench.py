@@ -126,29 +126,65 @@ class Run:
     error: str = ""  # the run could not be judged
 
 
+def _offline_dtcs() -> Any:
+    """The CAN bridge's DTC monitor run on a time series (None when it is not installed)."""
+    try:
+        from mwm_can_bridge.j1939.dtc import dtc_series
+    except ImportError:
+        return None
+    return dtc_series
+
+
 def needs_bus(scenario: Any) -> str:
-    """Why a scenario needs the bus ('' when it does not): a can.* fault or a dtc expectation."""
+    """Why a scenario needs the bus ('' when it does not): a can.* fault."""
     for sf in getattr(scenario, "faults", ()) or ():
         f = getattr(sf, "fault", None)
         if f is not None and f.group == "can":
             return f"its fault {f.key} acts on the bus"
-    for e in scenario.expect:
-        if e.kind == "dtc":
-            return f"'{e.name}' reads the DM1 DTCs of the bus"
     return ""
 
 
+def dtc_source(backend: str, offline: bool) -> str:
+    """Where the run's DTCs come from ('' none: its dtc expectations are skipped): the CAN
+    bridge's DTC monitor, on the bus (loop, can) or offline on the states."""
+    if offline:
+        return "the bridge's DTC monitor on the states" if _offline_dtcs() is not None else ""
+    return "" if backend == "node" else "the recorded dtc topic"
+
+
+def dtc_codes(text: str) -> str:
+    """``engine:190.0;transmission:520192.5`` (the monitor's text) -> ``190:0;520192:5``."""
+    codes = []
+    for part in text.split(";"):
+        _ca, _, code = part.rpartition(":")
+        spn, _, fmi = code.partition(".")
+        if spn.isdigit() and fmi.isdigit():
+            codes.append(f"{int(spn)}:{int(fmi)}")
+    return ";".join(dict.fromkeys(codes))
+
+
 def run_offline(scenario: Any) -> Run:
+    from mwm_common.messages import MachineState
+    from mwm_cycles.cycles.expect import DTC_COLUMN
     from mwm_cycles.cycles.runner import run_scenario
 
     res = run_scenario(scenario)
-    return Run(res.columns, res.status)
+    cols = res.columns
+    series = _offline_dtcs()
+    if series is not None and cols and any(e.kind == "dtc" for e in scenario.expect):
+        keys = [k for k in MachineState.keys() if k in cols]
+        states = (
+            MachineState.from_dict({k: cols[k][i] for k in keys}) for i in range(len(cols["t"]))
+        )
+        cols[DTC_COLUMN] = [dtc_codes(x) for x in series(states)]
+    return Run(cols, res.status)
 
 
 def dtc_column(rec: Any, stamps: Sequence[int]) -> list[str]:
     """'SPN:FMI;...' of the active DTCs at each state stamp, from the recorded ``dtc`` topic
-    (diagnostic_msgs/DiagnosticArray, one status per controller application, values naming
-    SPN and FMI); '' where none was active or no dtc message came yet."""
+    (diagnostic_msgs/DiagnosticArray stamped with the state's machine time, one status per
+    controller application, one KeyValue ``SPN n FMI m`` per DTC, its value ``OC k active`` or
+    ``... previously active``); '' where none was active or no dtc message came yet."""
     from .bagio import typestore
 
     ts = typestore()
@@ -162,11 +198,11 @@ def dtc_column(rec: Any, stamps: Sequence[int]) -> list[str]:
             continue
         stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
         codes: list[str] = []
-        for st in msg.status:
-            text = " ".join(f"{v.key}={v.value}" for v in st.values)
-            spns = re.findall(r"SPN\D{0,3}(\d+)", text, re.IGNORECASE)
-            fmis = re.findall(r"FMI\D{0,3}(\d+)", text, re.IGNORECASE)
-            codes += [f"{int(s)}:{int(f)}" for s, f in zip(spns, fmis, strict=False)]
+        for st in msg.status:  # one per CA; a KeyValue per DTC: 'SPN 520192 FMI 5': 'OC 1 active'
+            for v in st.values:
+                m = re.fullmatch(r"\s*SPN\s+(\d+)\s+FMI\s+(\d+)\s*", str(v.key))
+                if m and "previously" not in str(v.value):
+                    codes.append(f"{int(m.group(1))}:{int(m.group(2))}")
         events.append((stamp, ";".join(dict.fromkeys(codes))))
     events.sort()
     out, j, cur = [], 0, ""
@@ -303,7 +339,11 @@ def run_test(
         if offline:
             run = run_offline(scenario)
         else:
-            workdir.mkdir(parents=True, exist_ok=True)
+            base, n = workdir, 1
+            while workdir.exists():  # --out DIR used before: a folder of its own per run
+                n += 1
+                workdir = base.with_name(f"{base.name}-{n}")
+            workdir.mkdir(parents=True)
             limit = scenario.time_limit_s * (1.0 if backend == "node" else 1.5) + 120.0
             run = run_live(path, backend, workdir, graph_args, limit)
     except subprocess.TimeoutExpired:
@@ -315,19 +355,30 @@ def run_test(
         return TestOutcome(
             CaseResult(name, ERROR, dt, [run.error], classname=classname), [], run, scenario
         )
-    outcomes = evaluate(
-        scenario.expect,
-        run.columns,
-        status=run.status,
-        standstill=scenario.operator.standstill_speed_m_s,
-        fault_names=fault_names_of(scenario),
-    )
+    source = dtc_source(backend, offline)
+    judged = [e for e in scenario.expect if e.kind != "dtc" or source]
+    unjudged = [e for e in scenario.expect if e not in judged]
+    try:
+        outcomes = evaluate(
+            judged,
+            run.columns,
+            status=run.status,
+            standstill=scenario.operator.standstill_speed_m_s,
+            fault_names=fault_names_of(scenario),
+        )
+    except (ValueError, TypeError, KeyError) as exc:  # a column that is not what it should be
+        msg = f"cannot judge the run: {type(exc).__name__}: {exc}"
+        return TestOutcome(
+            CaseResult(name, ERROR, dt, [msg], classname=classname), [], run, scenario
+        )
     failed = [o for o in outcomes if not o.passed]
     lines = [
         f"{'PASS' if o.passed else 'FAIL'} {o.expectation.name}"
         + ("" if o.passed else f": {o.message}")
         for o in outcomes
     ]
+    where = "offline" if offline else f"with --controller {backend}"
+    lines += [f"SKIP {e.name}: no DTC source {where} (the bus backends have one)" for e in unjudged]
     if run.health != "ok":
         lines.append(f"health {run.health}: {'; '.join(run.health_reasons)}")
     case = CaseResult(
@@ -349,6 +400,28 @@ def run_test(
 
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")[:60] or "x"
+
+
+def signal_unit(signal: str) -> str:
+    """The SI unit of a time-series column, from the message dataclasses ('' unknown)."""
+    import dataclasses
+
+    from mwm_common import messages as m
+
+    for prefix, cls in (
+        ("op_", m.OperatorInput),
+        ("cmd_", m.ActuatorCommand),
+        ("ctl_", m.ControllerStatus),
+        ("env_", m.WorkEnvironment),
+        ("energy_", m.EnergyBalance),
+        ("", m.MachineState),
+    ):
+        if signal.startswith(prefix):
+            name = signal[len(prefix) :]
+            for f in dataclasses.fields(cls):
+                if f.name == name:
+                    return str(f.metadata.get("unit", ""))
+    return ""
 
 
 def plot_outcome(
@@ -373,7 +446,9 @@ def plot_outcome(
         ys = [float(x) for x in columns[e.signal]]
         if e.use_abs or e.kind == "at_rest":
             ys = [abs(y) for y in ys]
-        ax.set_ylabel(f"|{e.signal}|" if e.use_abs or e.kind == "at_rest" else e.signal)
+        unit = signal_unit(e.signal)
+        label = f"|{e.signal}|" if e.use_abs or e.kind == "at_rest" else e.signal
+        ax.set_ylabel(f"{label} [{unit}]" if unit else label)
     else:
         ys = []
     if ys:

@@ -15,7 +15,15 @@ from pathlib import Path
 
 import pytest
 
-from mwm_bringup.testbench import EXIT_FAIL, EXIT_OK, EXIT_USAGE, health_of, main
+from mwm_bringup.testbench import (
+    EXIT_FAIL,
+    EXIT_OK,
+    EXIT_USAGE,
+    dtc_codes,
+    health_of,
+    main,
+    signal_unit,
+)
 
 HERE = Path(__file__).resolve().parent
 WRONG = HERE / "data" / "wrong_expectation.yaml"
@@ -122,6 +130,13 @@ def test_user_errors_are_one_line_exit_2(
     assert capsys.readouterr().err.strip() == (
         "mwm-test: argument --controller: invalid choice: 'ecu' (choose from 'node', 'loop', 'can')"
     )
+
+
+def test_dtc_text_and_units() -> None:
+    # the bridge's DTC monitor text (CA:SPN.FMI) as the dtc column's SPN:FMI codes
+    assert dtc_codes("engine:190.0;transmission:520192.5") == "190:0;520192:5"
+    assert dtc_codes("") == ""
+    assert (signal_unit("velocity"), signal_unit("cmd_pump_current_a")) == ("m/s", "A")
 
 
 def test_health_verdict_of_a_summary() -> None:

@@ -126,6 +126,7 @@ def test_anchor_that_never_comes_fails_readably() -> None:
     [
         ("  - {signal: velocity, belw: 3}\n", "s.yaml:5: unknown key 'belw' in expect entry 1"),
         ("  - {signal: speed, below: 3}\n", "s.yaml:5: unknown signal 'speed'"),
+        ("  - {signal: active_faults, below: 3}\n", "unknown signal 'active_faults'"),
         ("  - {signal: velocity, below: 3, above: 1}\n", "give exactly one condition"),
         ("  - {signal: velocity}\n", "give exactly one condition of: within, below"),
         ("  - {below: 3}\n", "s.yaml:5: expect entry 1: missing key 'signal'"),

@@ -25,6 +25,7 @@ A failure says what was expected, what was seen, and when::
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
@@ -78,8 +79,15 @@ DTC_COLUMN = "dtc"  # 'SPN:FMI' of the active DTCs, joined by ';' (recordings wi
 
 
 def known_columns() -> list[str]:
-    """Every column a run's time series has (offline and recorded), plus ``dtc``."""
-    return (
+    """Every numeric or flag column a run's time series has (offline and recorded), plus
+    ``dtc`` (text columns, such as ``active_faults``, are no signals)."""
+    text = {
+        prefix + f.name
+        for prefix, cls in (("", MachineState), ("env_", WorkEnvironment))
+        for f in dataclasses.fields(cls)
+        if f.type in (str, "str")
+    }
+    cols = (
         ["t"]
         + MachineState.keys(stamp=False)
         + OperatorInput.keys("op_", stamp=False)
@@ -88,6 +96,7 @@ def known_columns() -> list[str]:
         + ControllerStatus.keys("ctl_", stamp=False)
         + ["route_s", DTC_COLUMN]
     )
+    return [c for c in cols if c not in text]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -497,6 +506,8 @@ def evaluate_one(
         seen = f"reached it at t = {t[idx[bads[-1] + 1]]:.2f} s"
     else:
         seen = f"did not stay (was {_fmt(xs[idx[bads[-1]]])} at t = {t[idx[bads[-1]]]:.2f} s)"
+    # the sample that shows it: at the deadline when it was not there yet, else the last miss
+    shown = at if not ok_at(xs[at]) or not bads else idx[bads[-1]]
     return Outcome(
         e,
         False,
@@ -504,7 +515,7 @@ def evaluate_one(
         f"to {s_text}; was {_fmt(xs[at])} at t = {t[at]:.2f} s, {seen}",
         a,
         stop,
-        t[at],
+        t[shown],
     )
 
 

@@ -12,3 +12,6 @@ expect:
   - {name: motor to maximum displacement, signal: motor_displacement_ratio, within: {of: 1, tol: 0.01}, after: d8.open, within_s: 1}
   - {name: slower, signal: velocity, below: 0.97, after: d8.open, within_s: 1.5, for_s: 2}
   - {name: keeps driving, signal: velocity, above: 0.5, after: d8.open, for_s: 2.5}
+  # The DTC (the CAN bridge's DTC table: SPN 520194 FMI 5, D8 coil open; 0.2 s on debounce, a DM1 at
+  # once on a change): active within 0.5 s and as long as the fault lasts.
+  - {name: DM1 SPN 520194 FMI 5, dtc: {spn: 520194, fmi: 5}, after: d8.open, within_s: 0.5}

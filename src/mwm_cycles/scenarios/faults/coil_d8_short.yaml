@@ -14,3 +14,6 @@ expect:
   - {name: faster, signal: velocity, above: 2.0, after: d8.short, within_s: 1.5, for_s: 2}
   - {name: no front wheel spin, signal: front_slip, abs: true, never_above: 0.15}
   - {name: no rear wheel spin, signal: rear_slip, abs: true, never_above: 0.15}
+  # The DTC (the CAN bridge's DTC table: SPN 520194 FMI 6, D8 coil short; 0.2 s on debounce, a DM1 at
+  # once on a change): active within 0.5 s and as long as the fault lasts.
+  - {name: DM1 SPN 520194 FMI 6, dtc: {spn: 520194, fmi: 6}, after: d8.short, within_s: 0.5}

@@ -14,3 +14,6 @@ expect:
   - {name: swashplate to neutral, signal: pump_displacement_ratio, within: {of: 0, tol: 0.02}, after: edc_a.open, within_s: 1}
   - {name: at rest, at_rest: true, after: edc_a.open, within_s: 1.5}
   - {name: no wheel locks, signal: front_slip, abs: true, never_above: 0.15}
+  # The DTC (the CAN bridge's DTC table: SPN 520192 FMI 5, EDC coil A open; 0.2 s on debounce, a DM1 at
+  # once on a change): active within 0.5 s and as long as the fault lasts.
+  - {name: DM1 SPN 520192 FMI 5, dtc: {spn: 520192, fmi: 5}, after: edc_a.open, within_s: 0.5}

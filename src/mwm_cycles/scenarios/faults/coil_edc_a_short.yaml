@@ -17,3 +17,6 @@ expect:
     after: edc_a.short
     until: edc_a.short:end
   - {name: at rest after it clears, at_rest: true, after: edc_a.short:end, within_s: 3}
+  # The DTC (the CAN bridge's DTC table: SPN 520192 FMI 6, EDC coil A short; 0.2 s on debounce, a DM1 at
+  # once on a change): active within 0.5 s and as long as the fault lasts.
+  - {name: DM1 SPN 520192 FMI 6, dtc: {spn: 520192, fmi: 6}, after: edc_a.short, within_s: 0.5, until: edc_a.short:end}

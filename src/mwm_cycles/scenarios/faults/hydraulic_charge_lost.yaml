@@ -11,3 +11,7 @@ faults:
 expect:
   - {name: low side empties, signal: pressure_b, below: 2.0e+5, after: charge.lost, within_s: 1, for_s: 2}
   - {name: keeps driving, signal: velocity, above: 0.5, after: charge.lost, for_s: 2.5}
+  # The DTC (the CAN bridge's DTC table: SPN 520199 FMI 1, the lower loop pressure below 60 % of
+  # the 25 bar charge pressure, 15 bar, with the engine running; 1 s on debounce): the low side
+  # is below 2 bar within 1 s (above), so the DTC is active within 2 s, for the 2 s of the drive.
+  - {name: DM1 SPN 520199 FMI 1, dtc: {spn: 520199, fmi: 1}, after: charge.lost, within_s: 2, for_s: 2}

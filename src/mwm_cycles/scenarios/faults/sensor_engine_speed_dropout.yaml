@@ -34,3 +34,6 @@ expect:
   # 2 m/s^2 or more (80 kN of park brake on 2 axles against 7000 kg could give 11 m/s^2; the
   # tyres and the hydrostatic braking decide) = 0.54 s: 1.54 s, so within 2 s, and it stays.
   - {name: at rest, at_rest: true, after: engine_speed.dropout, within_s: 2}
+  # The DTC (the CAN bridge's DTC table: SPN 190 FMI 2, engine speed readings lost; 0.5 s on debounce, a DM1
+  # at once on a change): active within 1 s, and it stays while the fault lasts.
+  - {name: DM1 SPN 190 FMI 2, dtc: {spn: 190, fmi: 2}, after: engine_speed.dropout, within_s: 1}
