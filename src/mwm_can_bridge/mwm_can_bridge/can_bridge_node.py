@@ -4,7 +4,8 @@ Subscribes ``machine_state`` (mwm_interfaces/MachineState, sensor-data QoS), ``o
 (mwm_interfaces/OperatorInput, reliable; only if ``forward_operator_input``) and, in mirror mode,
 ``actuator_command`` (mwm_interfaces/ActuatorCommand, reliable). Publishes ``actuator_command``
 (ECU mode only, on every valid HCMD1 frame and every 10 ms while the command timed out) and
-``diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period`` s). All names are
+``diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period`` s) and ``dtc``
+(the emulated CAs' DTCs, DiagnosticArray, on change and at 1 Hz). All names are
 relative. The CAN work (receive, transmit schedule, timeouts, reconnects) runs in two threads of
 the plain-Python core; ROS callbacks only hand data over. See the package README for the
 parameters and the CAN interface.
@@ -12,11 +13,14 @@ parameters and the CAN interface.
 
 from __future__ import annotations
 
+import errno
+import logging
 import os
 import sys
 import time
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -25,14 +29,16 @@ from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.bridge import J1939Bridge, Mode
 from mwm_can_bridge.j1939.bus import ResilientBus, make_bus_factory
 from mwm_can_bridge.j1939.codec import J1939Codec
+from mwm_can_bridge.j1939.dm import dtc_statuses
 from mwm_can_bridge.j1939.mapping import Command, OperatorState, PlantState
 from mwm_can_bridge.j1939.runner import BridgeRunner
 from mwm_can_bridge.params import SCHEMA, USAGE, settings_from
 from mwm_common.counters import SequenceGaps
 from mwm_common.diagnostics import OK, WARN, LossReport, Status, topic_counts
 from mwm_common.errors import UserError
+from mwm_common.lockstep import ns_to_sec_nsec
 from mwm_common.node_main import check_declared, counting, one_line, run_node
-from mwm_common.ros_diagnostics import publish_diagnostics
+from mwm_common.ros_diagnostics import diagnostic_array, publish_diagnostics
 from mwm_common.ros_messages import from_msg, to_msg
 from mwm_common.ros_params import declare
 from mwm_interfaces.msg import ActuatorCommand, MachineState, OperatorInput
@@ -53,6 +59,7 @@ def _installed_dbc() -> str:
 class CanBridgeNode(Node):
     def __init__(self) -> None:
         super().__init__("can_bridge_node")
+        route_logging(self)
         values = self._declare_all()
         check_declared(self)  # unknown keys (a misspelt -p or params-file key): refused
         st = settings_from(values)  # every value checked before anything starts
@@ -90,8 +97,10 @@ class CanBridgeNode(Node):
         self.runner = BridgeRunner(
             self.bridge, self.bus, poll_period=st.poll_period, queue_size=st.rx_queue_size
         )
+        open_bus_at_start(self.bus, st.interface, st.channel)
         self.runner.start()
         self.create_timer(st.diagnostics_period, self._publish_diagnostics)
+        self._init_dtc_topic()  # DTC hook: the `dtc` topic
         self.get_logger().info(
             f"J1939 bridge on {self._hardware_id} ({self.bus.channel_info or 'connecting'}), "
             f"mode {mode.value}, DBC {self.codec.dbc_path}"
@@ -119,6 +128,7 @@ class CanBridgeNode(Node):
     # -- ROS -> bridge ---------------------------------------------------------------------
     def _on_state(self, msg: MachineState) -> None:
         self.bridge.update_plant(from_msg(msg, PlantState), time.monotonic())
+        self._publish_dtc(on_change=True)  # DTC hook
 
     def _on_operator(self, msg: OperatorInput) -> None:
         self.bridge.update_operator(from_msg(msg, OperatorState), time.monotonic())
@@ -146,6 +156,7 @@ class CanBridgeNode(Node):
             now, self.bus.counters, self.bus.is_up, self.bus.channel_info
         )
         items.append(self.runner.rxq.diag_item(now, self.cfg.recent_window))
+        items.append(can_faults_item(self.bridge))
         statuses = []
         for item in items:
             vals = dict(item.values)
@@ -153,7 +164,7 @@ class CanBridgeNode(Node):
                 vals["last_error"] = self.bus.last_error
             statuses.append(
                 Status(
-                    f"can_bridge_node: {item.name}",
+                    f"{self.get_name()}: {item.name}",
                     item.level,
                     item.message,
                     vals,
@@ -168,18 +179,111 @@ class CanBridgeNode(Node):
         queue overflow, from publication sequence numbers); WARN while losing."""
         losing = [f"{t} ({n})" for t, n in self._losses.since_last(self.gaps).items()]
         return Status(
-            "can_bridge_node: ros inputs",
+            f"{self.get_name()}: ros inputs",
             WARN if losing else OK,
             "messages lost: " + ", ".join(losing) if losing else "no messages lost",
             topic_counts(self.gaps),
             self._hardware_id,
         )
 
+    # -- DTC hook: topic `dtc` (README "ROS topic dtc"), on change and at 1 Hz ---------------
+    def _init_dtc_topic(self) -> None:
+        self._pub_dtc = self.create_publisher(DiagnosticArray, "dtc", QoSProfile(depth=10))
+        self._dtc_changes = -1
+        self.create_timer(1.0, self._publish_dtc)
+
+    def _publish_dtc(self, on_change: bool = False) -> None:
+        if not hasattr(self, "_pub_dtc"):
+            return  # a state before the hook exists
+        changes, stamp_ns, reports = self.bridge.dm.report()
+        if on_change and changes == self._dtc_changes:
+            return
+        self._dtc_changes = changes
+        if not self.context.ok():
+            return
+        sec, nanosec = ns_to_sec_nsec(stamp_ns)
+        try:
+            self._pub_dtc.publish(
+                diagnostic_array(dtc_statuses(reports), Time(sec=sec, nanosec=nanosec))
+            )
+        except RuntimeError:  # the context went down between the check and the publish
+            if self.context.ok():
+                raise
+
     def destroy_node(self) -> None:
         runner = getattr(self, "runner", None)  # absent when the configuration was refused
         if runner is not None:
             runner.stop()
         super().destroy_node()
+
+
+# -- start-up, logging and fault diagnostics (kept apart from the node's wiring) -------------
+
+START_RETRY_S = 5.0  # a hub / server that refuses the connection may still be starting
+_RETRY_ERRNOS = {errno.ECONNREFUSED, errno.ECONNRESET, errno.ETIMEDOUT}
+
+
+def open_bus_at_start(bus: ResilientBus, interface: str, channel: str) -> None:
+    """The bus must open at start: a bridge without its bus fails the run loudly (one line,
+    exit code 2) instead of retrying unseen. A connection refused (a hub still starting) is
+    retried for START_RETRY_S; later losses of the bus are reconnected as before."""
+    deadline = time.monotonic() + START_RETRY_S
+    while not bus.connect():
+        exc = bus.last_exception
+        code = getattr(exc, "errno", None)
+        if (isinstance(exc, ConnectionError) or code in _RETRY_ERRNOS) and (
+            time.monotonic() < deadline
+        ):
+            bus._next_attempt = 0.0  # noqa: SLF001 - retry now, not after the backoff
+            time.sleep(0.1)
+            continue
+        where = f"interface {interface or '(python-can config)'}, channel {channel or '-'}"
+        raise UserError(
+            f"cannot open the CAN bus ({where}): {one_line(exc) if exc else 'failed'}; set "
+            "interface/channel (mwm-graph --can-interface/--can-channel, or --can-hub)"
+        )
+
+
+class _RclpyHandler(logging.Handler):
+    """Python logging of the core (mwm_can_bridge.*, python-can) through the node's rclpy
+    logger: every line with time, level and node name."""
+
+    def __init__(self, node: Node) -> None:
+        super().__init__(logging.INFO)
+        self.logger = node.get_logger()
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            text = f"{record.name}: {record.getMessage()}"
+            if record.levelno >= logging.ERROR:
+                self.logger.error(text)
+            elif record.levelno >= logging.WARNING:
+                self.logger.warning(text)
+            else:
+                self.logger.info(text)
+        except Exception:  # noqa: BLE001 - logging must never break the bridge
+            pass
+
+
+def route_logging(node: Node) -> None:
+    handler = _RclpyHandler(node)
+    for name in ("mwm_can_bridge", "can"):
+        lg = logging.getLogger(name)
+        lg.handlers = [h for h in lg.handlers if not isinstance(h, _RclpyHandler)] + [handler]
+        lg.setLevel(logging.INFO if name == "mwm_can_bridge" else logging.WARNING)
+        lg.propagate = False
+
+
+def can_faults_item(bridge: J1939Bridge) -> Any:
+    """The ``can faults`` diagnostic: the active can.* faults and what they did."""
+    from mwm_can_bridge.j1939.bridge import DiagItem
+
+    vals = bridge.canfaults.diag_values()
+    vals["bus_off_rejoins"] = str(bridge.events["bus_off_rejoins"])
+    active = vals["active"]
+    level = 2 if bridge.canfaults.bus_off else (1 if active else 0)
+    text = "bus-off" if bridge.canfaults.bus_off else (active or "none")
+    return DiagItem("can faults", level, text, vals)
 
 
 def main(args: list[str] | None = None) -> int:
