@@ -8,8 +8,8 @@ name: faults
 description: every fault type against the built-in controller (or an ECU on the bus)
 tests:
   - can_bus_off.yaml
-  - can_eec1_lost.yaml
   - can_hcmd1_lost.yaml
+  - can_hcmd2_lost.yaml
   - coil_d8_open.yaml
   - coil_d8_short.yaml
   - coil_edc_a_open.yaml
