@@ -12,8 +12,9 @@ the live driver node play it back alike. Two sources:
   since the first ``machine_state``: in the lockstep the answer to the state of t_k is stamped
   t_k), or a time series CSV (``mwm-sim run --out``'s or ``mwm-analyze``'s
   ``timeseries.csv``: the ``op_*``/``env_*`` columns of row k at its ``t`` since the first row;
-  in mwm-analyze's, whose rows have ``stamp_ns``, row k holds the answer to state k-1, so it is
-  played one row earlier). Each input holds until the next.
+  in mwm-analyze's, whose rows have ``stamp_ns``, row k holds the last answer the recorder had
+  received before state k, normally the answer to state k-1, so it is played one row earlier;
+  for a replay exact to the tick use the recording itself). Each input holds until the next.
 * ``replay: {can_log: PATH}``: the OPI1 (operator inputs) frames of a CAN log in one of
   python-can's formats (``.asc``, ``.blf``, ``.csv``, ``.trc``, ``.log``; ``can.LogReader``),
   decoded with the project's DBC (``mwm_can_bridge/dbc/mwm_j1939.dbc``) into operator inputs,
