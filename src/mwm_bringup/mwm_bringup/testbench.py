@@ -588,6 +588,8 @@ def _main(argv: list[str] | None) -> int:
     graph_args += ["--can-hub"] if a.can_hub else []
     if graph_args and (a.offline or a.controller == "node"):
         raise UsageError("the CAN options are for the bus backends: --controller loop or can")
+    if a.controller == "loop" and not graph_args:
+        graph_args = ["--can-hub"]  # the loop needs no hardware: the user-space hub by default
     if a.graph_arg and a.offline:
         raise UsageError("--graph-arg is for the live runs through mwm-graph, not --offline")
     graph_args += a.graph_arg
