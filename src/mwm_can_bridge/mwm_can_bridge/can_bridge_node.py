@@ -280,6 +280,8 @@ def can_faults_item(bridge: J1939Bridge) -> Any:
 
     vals = bridge.canfaults.diag_values()
     vals["bus_off_rejoins"] = str(bridge.events["bus_off_rejoins"])
+    # MachineState.active_faults texts that did not parse (not from a plant): ignored
+    vals["fault_text_rejected"] = str(bridge.sensor_faults.rejected)
     active = vals["active"]
     level = 2 if bridge.canfaults.bus_off else (1 if active else 0)
     text = "bus-off" if bridge.canfaults.bus_off else (active or "none")

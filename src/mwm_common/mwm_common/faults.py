@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 from .errors import UserError
+from .lockstep import TICK_S  # the state period: noise and dropout are drawn per state
 
 # ---------------------------------------------------------------------------------------------
 # the catalogue
@@ -391,6 +392,14 @@ class Schedule:
 # ---------------------------------------------------------------------------------------------
 
 OK, ERROR, NOT_AVAILABLE = "ok", "error", "not_available"
+
+
+def tick_of(sim_time: float) -> int:
+    """The tick index of a state's machine time: the ``tick`` of :meth:`SensorFaults.apply`
+    for every consumer (controller, bridge, DTC monitor), so that they read the same."""
+    return round(float(sim_time) / TICK_S)
+
+
 SENSOR_FIELDS: dict[str, str] = {n: f for n, f, _, _ in SENSORS}
 
 
@@ -422,6 +431,8 @@ class SensorFaults:
     def __init__(self) -> None:
         self._stuck: dict[str, float] = {}
         self._last = ""
+        self.rejected = 0  # fault-set texts that did not parse (a state from elsewhere)
+        self.problem = ""  # the last one's error
 
     def apply(
         self, text: str, state: Mapping[str, float], tick: int
@@ -437,7 +448,16 @@ class SensorFaults:
         if not text:
             self._stuck.clear()
             return readings, status
-        faults = [f for f in parse_faults(text) if f.target in SENSOR_FIELDS]
+        try:
+            parsed = parse_faults(text)
+        except FaultError as exc:  # not the plant's text: read the true values, count it
+            if text != self._last:
+                self.rejected += 1
+                self.problem = str(exc)
+            self._last = text
+            return readings, status
+        self._last = text
+        faults = [f for f in parsed if f.target in SENSOR_FIELDS]
         live = {f.key for f in faults}
         for k in [k for k in self._stuck if k not in live]:
             del self._stuck[k]

@@ -25,6 +25,7 @@ from mwm_common.faults import (
     of_group,
     parse_fault,
     parse_faults,
+    tick_of,
 )
 
 STATE = {
@@ -173,3 +174,19 @@ def test_sensor_noise_is_deterministic_with_the_given_sd() -> None:
     assert abs(statistics.fmean(err)) < 1e4  # 3 sd of the mean: 5.5e3
     assert 0.95e5 < statistics.pstdev(err) < 1.05e5
     assert set(SENSOR_FIELDS.values()) <= set(STATE)
+
+
+def test_a_state_with_a_bad_fault_text_reads_true_values_and_is_counted() -> None:
+    """A MachineState from elsewhere (a fuzzer, another tool) may carry any text: the readers
+    (controller, bridge, DTC monitor) read the true values and count it, never raise."""
+    sf = SensorFaults()
+    for k in range(3):
+        r, s = sf.apply("engine_speed.melted;\x00", STATE, k)
+        assert r["engine_speed"] == STATE["engine_speed"] and s == {}
+    assert sf.rejected == 1 and "unknown mode 'melted'" in sf.problem  # once per new text
+    r, _ = sf.apply("engine_speed.offset=1", STATE, 3)
+    assert r["engine_speed"] == STATE["engine_speed"] + 1
+
+
+def test_tick_of_is_the_state_index() -> None:
+    assert [tick_of(t) for t in (0.0, 0.01, 4.999999, 5.0, 65.43)] == [0, 1, 500, 500, 6543]

@@ -460,6 +460,8 @@ class ControllerNode(Node):
             "plant_resets": str(self.plant_resets),
             "sensor_fault": self._sensor_fault or "none",
             "sensor_fault_trips": str(self.controller.monitor.trips),
+            # MachineState.active_faults texts that did not parse (not from a plant): ignored
+            "fault_text_rejected": str(self.sensors.faults.rejected),
             "active_faults": (self._state.active_faults if self._state is not None else "")
             or "none",
         }

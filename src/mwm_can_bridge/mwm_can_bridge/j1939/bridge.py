@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import can
 
+from mwm_common.faults import SensorFaults, tick_of
 from mwm_plant.machine import default_facts
 
 from . import mapping
@@ -208,8 +209,6 @@ class J1939Bridge:
 
     def _init_faults(self) -> None:
         """CAN faults (j1939.canfaults) and the sensor faults as the ECU sees them."""
-        from mwm_common.faults import SensorFaults
-
         self.canfaults = CanFaults(self.codec)
         self.sensor_faults = SensorFaults()
 
@@ -535,7 +534,7 @@ class J1939Bridge:
         if plant is None or not plant.active_faults:
             return None
         state = {f: getattr(plant, f) for f in mapping.SENSOR_SIGNALS}
-        return self.sensor_faults.apply(plant.active_faults, state, round(plant.sim_time * 100))
+        return self.sensor_faults.apply(plant.active_faults, state, tick_of(plant.sim_time))
 
     def _poll_faults(self, now: float) -> None:
         """Delayed frames due now; the rejoin (address claim again) after a bus-off."""

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
-from mwm_common.faults import SENSOR_FIELDS, SensorFaults, parse_faults
+from mwm_common.faults import SENSOR_FIELDS, FaultError, SensorFaults, parse_faults, tick_of
 from mwm_common.messages import MachineState
 
 ENGINE, TRANSMISSION, ECU = "engine", "transmission", "ecu"
@@ -329,8 +329,11 @@ class DtcMonitor:
         self.time, self.stamp_ns = t, int(state.stamp_ns)
         values = {f: float(getattr(state, f)) for f in SENSOR_FIELDS.values()}
         text = state.active_faults
-        readings, status = self._sensors.apply(text, values, int(round(t * 1000.0)))
-        keys = frozenset(f.key for f in parse_faults(text)) if text else frozenset()
+        readings, status = self._sensors.apply(text, values, tick_of(t))
+        try:
+            keys = frozenset(f.key for f in parse_faults(text)) if text else frozenset()
+        except FaultError:  # not the plant's text (counted by the sensor reader): no fault
+            keys = frozenset()
         for fld, why in status.items():
             if why == "error":
                 self._last_error[fld] = t

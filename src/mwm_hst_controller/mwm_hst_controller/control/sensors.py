@@ -28,8 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from mwm_common.faults import SensorFaults
-from mwm_common.lockstep import TICK_S
+from mwm_common.faults import SensorFaults, tick_of
 from mwm_common.messages import MachineState
 
 from .signals import PlantFeedback
@@ -75,7 +74,7 @@ class SensorReader:
                 self._faulty = False
             return PlantFeedback.from_state(state)
         self._faulty = True
-        tick = round(float(state["sim_time"]) / TICK_S)
+        tick = tick_of(state["sim_time"])
         readings, _status = self.faults.apply(text, state, tick)
         return PlantFeedback.from_state({**state, **readings})
 
