@@ -69,6 +69,14 @@ controller_node:
       pwm_frequency_hz: 100.0  # PWM frequency [Hz]; a number in [100, 200] [T5.2]
       resistance_20c: 21.2  # coil resistance at 20 degC [Ohm]; a number in [0.1, 1000] [T5.2]
       temp_coefficient: 0.00393  # resistance coefficient (copper) [1/K]; a number in [0, 0.01] [T5.2]
+    # --- Stroke monitor: measured pump/motor displacement against a model of the servos driven by the commanded currents; not following -> safe state
+    stroke:
+      pump_time_constant_s: 0.15  # model: servo lag [s]; a number in [0.001, 5] (at least plant actuators.edc_time_constant_s)
+      pump_rate_limit_per_s: 2.0  # model: rate [1/s]; a number in [0.05, 100] (at most plant actuators.edc_rate_limit_per_s)
+      motor_time_constant_s: 0.2  # model: servo lag [s]; a number in [0.001, 5] (at least plant actuators.d8_time_constant_s)
+      motor_rate_limit_per_s: 1.5  # model: rate [1/s]; a number in [0.05, 100] (at most plant actuators.d8_rate_limit_per_s)
+      band: 0.1  # |measured - model| above this: not following [1]; a number in [0.01, 2]
+      debounce_s: 0.2  # not following this long -> safe state [s]; a number in [0.01, 10]
     # --- PWM current driver of the solenoids: duty = I * R(T) / U_supply
     pwm_driver:
       supply_voltage: 24.0  # driver supply voltage [V]; a number in [1, 60]

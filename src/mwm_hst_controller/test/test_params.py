@@ -185,14 +185,14 @@ def test_readme_table_is_the_schema() -> None:
         "README table drifted: python ros2_ws/gen_docs.py --write"
     )
     rows = [ln for ln in table.splitlines() if ln.startswith("| `")]
-    assert len(rows) == len(SCHEMA) == 49
+    assert len(rows) == len(SCHEMA) == 55
 
 
 def test_every_parameter_has_a_range_and_launch_keys_are_read_only() -> None:
     from mwm_hst_controller.control.params import SCHEMA
 
     floats = [p for p in SCHEMA if p.kind == "float"]
-    assert len(floats) == 46 and all(p.lo is not None and p.hi is not None for p in floats)
+    assert len(floats) == 52 and all(p.lo is not None and p.hi is not None for p in floats)
     assert {p.key for p in SCHEMA if p.read_only} == {
         "params_file",
         "lockstep",

@@ -18,6 +18,11 @@ fact                              plant key(s)                           used by
                                   ``engine.torque_rise``
 ``fuel_density_kg_l``             ``engine.fuel_density_kg_l``           cycle metrics
 ``bsfc_min_g_kwh``                ``engine.bsfc_min_g_kwh``              cycle metrics
+``edc_time_constant_s``           ``actuators.edc_time_constant_s``      controller (stroke
+                                                                         monitor's servo model)
+``edc_rate_limit_per_s``          ``actuators.edc_rate_limit_per_s``     controller (idem)
+``d8_time_constant_s``            ``actuators.d8_time_constant_s``       controller (idem)
+``d8_rate_limit_per_s``           ``actuators.d8_rate_limit_per_s``      controller (idem)
 ================================  =====================================  ======================
 
 The reference torque is the peak of the plant's full-load curve, ``(1 + torque_rise) *
@@ -50,6 +55,10 @@ PLANT_KEYS: dict[str, tuple[str, ...]] = {
     "reference_torque_nm": ("engine.max_power_kw", "engine.max_speed_rpm", "engine.torque_rise"),
     "fuel_density_kg_l": ("engine.fuel_density_kg_l",),
     "bsfc_min_g_kwh": ("engine.bsfc_min_g_kwh",),
+    "edc_time_constant_s": ("actuators.edc_time_constant_s",),
+    "edc_rate_limit_per_s": ("actuators.edc_rate_limit_per_s",),
+    "d8_time_constant_s": ("actuators.d8_time_constant_s",),
+    "d8_rate_limit_per_s": ("actuators.d8_rate_limit_per_s",),
 }
 """Fact -> the plant keys it is derived from (the first one names it in messages)."""
 
@@ -64,6 +73,10 @@ class MachineFacts:
     reference_torque_nm: float
     fuel_density_kg_l: float
     bsfc_min_g_kwh: float
+    edc_time_constant_s: float  # the pump's swashplate servo: first-order lag ...
+    edc_rate_limit_per_s: float  # ... and rate limit [full strokes/s]
+    d8_time_constant_s: float  # the motor's servo, the same
+    d8_rate_limit_per_s: float
 
     @property
     def idle_speed_rad_s(self) -> float:
@@ -98,6 +111,10 @@ def machine_facts(plant_values: Mapping[str, Any] | None = None) -> MachineFacts
         reference_torque_nm=float(round(peak_torque_nm(v))),
         fuel_density_kg_l=float(v["engine.fuel_density_kg_l"]),
         bsfc_min_g_kwh=float(v["engine.bsfc_min_g_kwh"]),
+        edc_time_constant_s=float(v["actuators.edc_time_constant_s"]),
+        edc_rate_limit_per_s=float(v["actuators.edc_rate_limit_per_s"]),
+        d8_time_constant_s=float(v["actuators.d8_time_constant_s"]),
+        d8_rate_limit_per_s=float(v["actuators.d8_rate_limit_per_s"]),
     )
 
 

@@ -129,8 +129,17 @@ plant's value when the key is not set; a different value is refused)."""
 BOUNDED_BY_FACTS: dict[str, str] = {
     "normal.motor_min_ratio": "motor_min_ratio",
     "optimal.motor_min_ratio": "motor_min_ratio",
+    "stroke.pump_time_constant_s": "edc_time_constant_s",
+    "stroke.motor_time_constant_s": "d8_time_constant_s",
 }
-"""Control choices the machine bounds from below (the motor cannot go under its stop)."""
+"""Control choices the machine bounds from below (the motor cannot go under its stop; the
+stroke monitor's servo model lags at least as much as the real servo)."""
+CAPPED_BY_FACTS: dict[str, str] = {
+    "stroke.pump_rate_limit_per_s": "edc_rate_limit_per_s",
+    "stroke.motor_rate_limit_per_s": "d8_rate_limit_per_s",
+}
+"""Control choices the machine bounds from above (the stroke monitor's servo model is never
+faster than the real servo)."""
 
 
 _CONTROL: tuple[tuple[Any, ...], ...] = (
@@ -174,6 +183,12 @@ _CONTROL: tuple[tuple[Any, ...], ...] = (
     ("d8.pwm_frequency_hz", 100.0, 100.0, 200.0, "Hz", "PWM frequency"),
     ("d8.resistance_20c", 21.2, 0.1, 1000.0, "Ohm", "coil resistance at 20 degC"),
     ("d8.temp_coefficient", 0.00393, 0.0, 0.01, "1/K", "resistance coefficient (copper)"),
+    ("stroke.pump_time_constant_s", "edc_time_constant_s", 0.001, 5.0, "s", "model: servo lag"),
+    ("stroke.pump_rate_limit_per_s", "edc_rate_limit_per_s", 0.05, 100.0, "1/s", "model: rate"),
+    ("stroke.motor_time_constant_s", "d8_time_constant_s", 0.001, 5.0, "s", "model: servo lag"),
+    ("stroke.motor_rate_limit_per_s", "d8_rate_limit_per_s", 0.05, 100.0, "1/s", "model: rate"),
+    ("stroke.band", 0.1, 0.01, 2.0, "1", "|measured - model| above this: not following"),
+    ("stroke.debounce_s", 0.2, 0.01, 10.0, "s", "not following this long -> safe state"),
     ("pwm_driver.supply_voltage", 24.0, 1.0, 60.0, "V", "driver supply voltage"),
     ("pwm_driver.coil_temperature_c", 20.0, -40.0, 150.0, "degC", "coil temperature"),
 )
@@ -190,6 +205,7 @@ def _control_params(m: MachineFacts) -> tuple[Param, ...]:
         source = _SOURCES.get(key.split(".")[0], "")
         if isinstance(d, str):  # a machine fact
             rule = "at least" if key in BOUNDED_BY_FACTS else "default"
+            rule = "at most" if key in CAPPED_BY_FACTS else rule
             rule = "equal to" if key in FOLLOWED_FACTS else rule
             source = f"{source} ({rule} plant {plant_key(d)})".strip()
         default = float(getattr(m, d) if isinstance(d, str) else d)
@@ -315,6 +331,20 @@ class D8Params:
 
 
 @dataclass(frozen=True)
+class StrokeParams:
+    """Stroke monitor (``control/stroke.py``): the measured displacements against a model of
+    the servos driven by the commanded currents. The model's lag and rate limit default to the
+    plant's servo (``actuators.*``); it may be slower, never faster."""
+
+    pump_time_constant_s: float = _d("stroke.pump_time_constant_s")
+    pump_rate_limit_per_s: float = _d("stroke.pump_rate_limit_per_s")
+    motor_time_constant_s: float = _d("stroke.motor_time_constant_s")
+    motor_rate_limit_per_s: float = _d("stroke.motor_rate_limit_per_s")
+    band: float = _d("stroke.band")
+    debounce_s: float = _d("stroke.debounce_s")
+
+
+@dataclass(frozen=True)
 class DriverParams:
     """PWM output stage (current driver) supplying the solenoids."""
 
@@ -339,6 +369,7 @@ class ControllerParams:
     brake: BrakeParams = field(default_factory=BrakeParams)
     edc: EdcParams = field(default_factory=EdcParams)
     d8: D8Params = field(default_factory=D8Params)
+    stroke: StrokeParams = field(default_factory=StrokeParams)
     pwm_driver: DriverParams = field(default_factory=DriverParams)
 
     def __post_init__(self) -> None:
@@ -440,6 +471,10 @@ def machine_mismatches(flat: Mapping[str, Any], facts: MachineFacts) -> list[str
         plant = float(getattr(facts, fact))
         if key in flat and float(flat[key]) < plant - 1e-12:
             out.append(mismatch("controller", key, float(flat[key]), "is below", fact, plant))
+    for key, fact in CAPPED_BY_FACTS.items():
+        plant = float(getattr(facts, fact))
+        if key in flat and float(flat[key]) > plant + 1e-12:
+            out.append(mismatch("controller", key, float(flat[key]), "is above", fact, plant))
     return out
 
 
@@ -655,6 +690,8 @@ GROUP_TITLES = {
     "neutral (safe)",
     "d8": "S51 D8 motor control, 24 V (Table 5.2): start current = MAXIMUM displacement; 0 A = "
     "maximum (safe)",
+    "stroke": "Stroke monitor: measured pump/motor displacement against a model of the servos "
+    "driven by the commanded currents; not following -> safe state",
     "pwm_driver": "PWM current driver of the solenoids: duty = I * R(T) / U_supply",
 }
 
