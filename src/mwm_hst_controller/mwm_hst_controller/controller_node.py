@@ -39,7 +39,10 @@ Sensor faults: the node reads MachineState through ``control.sensors.SensorReade
 faults of ``active_faults`` applied, as a real sensor would read); the plausibility monitor of
 ``HstController`` trips to the safe state on a sensor without a valid value or out of range for
 ``sensors.DEBOUNCE_S`` (latched until plausible for ``sensors.RECOVER_S`` or a plant reset):
-diagnostics ERROR "sensor fault: ...", ``sensor_fault``, ``sensor_fault_trips``.
+diagnostics ERROR "sensor fault: ...", ``sensor_fault``, ``sensor_fault_trips``. The stroke
+monitor (``control.stroke``) trips to the same safe state when the measured pump or motor
+displacement does not follow the command: diagnostics ERROR "stroke fault: pump commanded 0.00,
+measured 1.00 for 0.2 s: safe state", ``stroke_fault``, ``stroke_fault_trips``.
 
 Overload: messages lost before the callbacks (DDS queue overflow under a flood) are counted per
 subscribed topic from the publication sequence numbers (diagnostics
@@ -141,6 +144,7 @@ class ControllerNode(Node):
         self.controller = HstController(params)
         self.sensors = SensorReader()  # the sensor faults of MachineState.active_faults
         self._sensor_fault = ""
+        self._stroke_fault = ""
         self._op = OperatorCommand()  # neutral until the first good OperatorInput
         self._op_received = False
         self._op_t: float | None = None  # node-clock time of the last OperatorInput
@@ -357,14 +361,17 @@ class ControllerNode(Node):
         the safe output when ``state`` is None (stale) or the step fails."""
         self._invalid_state = False
         self._sensor_fault = ""
+        self._stroke_fault = ""
         if state is None:
             out = self.controller.safe_output(stale=True)
         else:
             try:
                 fb = feedback_from_msg(state, self.sensors)
                 out = self.controller.update(t, op, fb, operator_lost=operator_lost)
-                self._invalid_state = out.safe_state and not out.sensor_fault
+                fault = out.sensor_fault or out.stroke_fault
+                self._invalid_state = out.safe_state and not fault
                 self._sensor_fault = out.sensor_fault
+                self._stroke_fault = out.stroke_fault
             except Exception as e:  # noqa: BLE001 - never crash the control loop
                 self.get_logger().error(f"control step failed: {e}", throttle_duration_sec=1.0)
                 out = self.controller.safe_output(stale=False)
@@ -393,6 +400,8 @@ class ControllerNode(Node):
             )
         if self._sensor_fault:
             return DiagnosticStatus.ERROR, f"sensor fault: {self._sensor_fault}: safe state"
+        if self._stroke_fault:
+            return DiagnosticStatus.ERROR, f"stroke fault: {self._stroke_fault}: safe state"
         if self._invalid_state:
             return DiagnosticStatus.ERROR, "plant state invalid (NaN/inf): safe output"
         if self._op_stale:
@@ -460,6 +469,8 @@ class ControllerNode(Node):
             "plant_resets": str(self.plant_resets),
             "sensor_fault": self._sensor_fault or "none",
             "sensor_fault_trips": str(self.controller.monitor.trips),
+            "stroke_fault": self._stroke_fault or "none",
+            "stroke_fault_trips": str(self.controller.stroke.trips),
             "active_faults": (self._state.active_faults if self._state is not None else "")
             or "none",
         }

@@ -77,7 +77,7 @@ def test_faults_the_monitor_cannot_see_are_driven_through() -> None:
         "velocity": 1.0,
         "gear": 1,
         "engine_stalled": False,
-        "pump_displacement_ratio": 0.5,
+        "pump_displacement_ratio": 1.0,  # what 1600 1/min commands (the stroke monitor)
         "motor_displacement_ratio": 1.0,
         "pressure_a": 1e7,
         "pressure_b": 2.5e6,

@@ -230,7 +230,12 @@ class Recorder:
                 + [f"cmd_{k}" for k in cmd]
                 + [f"ctl_{k}" for k in status]
                 + (
-                    ["ctl_hold_brake_active", "ctl_direction_change_pending", "ctl_sensor_fault"]
+                    [
+                        "ctl_hold_brake_active",
+                        "ctl_direction_change_pending",
+                        "ctl_sensor_fault",
+                        "ctl_stroke_fault",
+                    ]
                     if out
                     else []
                 )
@@ -245,6 +250,7 @@ class Recorder:
         row += status.values()
         if out is not None:
             row += [out.hold_brake_active, out.direction_change_pending, out.sensor_fault]
+            row += [out.stroke_fault]
         row += [step.route_s, step.segment, step.phase, step.target_speed]
         if len(row) != len(self.keys):
             raise RuntimeError("recorder: the row layout changed during the run")

@@ -5,6 +5,11 @@
 # rate limit holds while the error is above 2 /s * 0.15 s = 0.3 (0.35 s), then the lag takes
 # 0.15 s * ln(0.3 / 0.02) = 0.41 s to 2 %: 0.76 s, so within 1 s. The speed follows the stroke
 # (1.07 m/s at full stroke): at rest (< 0.03 m/s, 2.8 % of the stroke) after about 0.75 s.
+# The command stays at full stroke: the stroke monitor trips when the stroke has been more than
+# 0.1 below its servo model for 0.2 s (0.1 at 2 strokes/s: 0.05 s, + 0.2 s: measured 2.25 s):
+# the safe state, park brake applied, within 0.5 s. It releases after 1 s of following the safe
+# command (the swashplate at neutral like the 0 mA); the drive resumes, the stroke does not
+# follow again and it trips again (measured 4.12 s): the machine stays at rest.
 name: coil_edc_a_open
 extends: drive.yaml
 title: "EDC coil A open circuit"
@@ -13,4 +18,5 @@ faults:
 expect:
   - {name: swashplate to neutral, signal: pump_displacement_ratio, within: {of: 0, tol: 0.02}, after: edc_a.open, within_s: 1}
   - {name: at rest, at_rest: true, after: edc_a.open, within_s: 1.5}
+  - {name: "stroke fault: park brake applied", signal: cmd_park_brake_release, equals: false, after: edc_a.open, seen_within_s: 0.5}
   - {name: no wheel locks, signal: front_slip, abs: true, never_above: 0.15}

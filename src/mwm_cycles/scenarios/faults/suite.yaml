@@ -27,6 +27,8 @@ tests:
   - sensor_engine_speed_not_available.yaml
   - sensor_engine_speed_offset.yaml
   - sensor_engine_speed_stuck.yaml
+  - sensor_pump_displacement_not_available.yaml
+  - sensor_pump_displacement_stuck.yaml
   - sensor_wheel_speed_dropout.yaml
   - sensor_wheel_speed_gain.yaml
   - sensor_wheel_speed_noise.yaml

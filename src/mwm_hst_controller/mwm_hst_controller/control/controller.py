@@ -26,6 +26,7 @@ from .signals import (
     OperatorCommand,
     PlantFeedback,
 )
+from .stroke import StrokeMonitor
 
 _FLOAT_FIELDS_01 = ("accelerator_pedal", "brake_pedal")
 
@@ -107,7 +108,9 @@ class HstController:
         self._last_t = -math.inf
         self._mode: int | None = None
         self.monitor = PlausibilityMonitor({})
-        self.set_params(params if params is not None else ControllerParams())
+        p = params if params is not None else ControllerParams()
+        self.stroke = StrokeMonitor(p.stroke, p.edc, p.d8)
+        self.set_params(p)
 
     # -- configuration ------------------------------------------------------------------------
 
@@ -123,6 +126,7 @@ class HstController:
         self._n_up = params.auto_shift.upshift_engine_speed_rpm * RPM
         self.stage = OutputStage(params.edc, params.d8, params.pwm_driver)
         self.monitor.ranges = sensor_ranges(self._n_max)
+        self.stroke.set_params(params.stroke, params.edc, params.d8)
 
     def reset(self) -> None:
         """Back to the start-up state: neutral, gear taken from the next feedback."""
@@ -151,16 +155,30 @@ class HstController:
         the neutral ``op``): the park brake is applied besides the hold brake; otherwise it is
         released (normal control). ``fb`` is what the sensors read (``sensors.SensorReader``);
         the plausibility monitor (``sensors.PlausibilityMonitor``) gives the safe output when
-        a sensor has been implausible for its debounce time, latched."""
+        a sensor has been implausible for its debounce time, latched; the stroke monitor
+        (``stroke.StrokeMonitor``) gives it when a displacement has not followed the command
+        for its debounce time, latched (``stroke_fault``)."""
+        out = self._step(t, op, fb, operator_lost)
+        self.stroke.commanded(out.pump_current_a, out.pump_current_b, out.motor_current)
+        return out
+
+    def _step(
+        self, t: float, op: OperatorCommand, fb: PlantFeedback, operator_lost: bool
+    ) -> ControllerOutput:
         checked, reason = self.monitor.check(t, fb)
         if checked is None:
+            self.stroke.check(t, replace(fb, pump_ratio=None, motor_ratio=None))
             out = self.safe_output()
             return replace(out, sensor_fault=reason) if reason else out
         fb = checked
         try:
             validate_feedback(fb)
         except ValueError:
+            self.stroke.check(t, replace(fb, pump_ratio=None, motor_ratio=None))
             return self.safe_output()
+        stroke_fault = self.stroke.check(t, fb)
+        if stroke_fault:
+            return replace(self.safe_output(), stroke_fault=stroke_fault)
         p = self.params
         if t < self._last_t:  # time went backwards (plant reset): restart the timers
             self.gear.reset_timers()

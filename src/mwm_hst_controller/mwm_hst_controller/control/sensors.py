@@ -9,7 +9,8 @@ Plain Python, no ROS import.
   offline runner); the tick of the noise and dropout draws is ``round(sim_time / 0.01)``, so
   live and offline runs read the same.
 * :class:`PlausibilityMonitor` (inside ``HstController.update``) checks each monitored
-  sensor (:data:`MONITORED`) every step: a reading without a valid value (NaN, inf) or outside
+  sensor (:data:`MONITORED`: engine speed, wheel speed, pump and motor displacement) every
+  step: a reading without a valid value (NaN, inf) or outside
   its physical range is *implausible*. While implausible for less than :data:`DEBOUNCE_S` the
   law uses the last plausible reading (with none yet: the safe output for that step). Implausible
   for :data:`DEBOUNCE_S` or longer: the monitor trips and the controller goes to its safe state
@@ -42,17 +43,23 @@ RECOVER_S = 1.0  # [s] plausible again this long -> the latch releases
 # (the limit is a factor of the controller's n_max), the machine's top speed is about 11 m/s.
 ENGINE_SPEED_RANGE_FACTOR = 2.0  # [1] upper bound = this x n_max
 VELOCITY_LIMIT = 20.0  # [m/s] |velocity| above this is implausible
+DISPLACEMENT_MARGIN = 0.05  # [1] a displacement ratio beyond its stops by more is implausible
 MONITORED: tuple[tuple[str, str], ...] = (
     ("engine_speed", "engine_speed"),  # (PlantFeedback attribute, catalogue sensor)
     ("velocity", "wheel_speed"),
+    ("pump_ratio", "pump_displacement"),  # not checked when the state has no such field (None)
+    ("motor_ratio", "motor_displacement"),
 )
 
 
 def sensor_ranges(n_max: float) -> dict[str, tuple[float, float]]:
     """The physical range of each monitored feedback attribute (n_max: rated speed [rad/s])."""
+    m = DISPLACEMENT_MARGIN
     return {
         "engine_speed": (0.0, ENGINE_SPEED_RANGE_FACTOR * n_max),
         "velocity": (-VELOCITY_LIMIT, VELOCITY_LIMIT),
+        "pump_ratio": (-1.0 - m, 1.0 + m),
+        "motor_ratio": (0.0, 1.0 + m),
     }
 
 
@@ -114,6 +121,8 @@ class PlausibilityMonitor:
         subst: dict[str, float] = {}
         for attr, sensor in MONITORED:
             x = getattr(fb, attr)
+            if x is None:  # not in the state
+                continue
             lo, hi = self.ranges[attr]
             if math.isfinite(x) and lo <= x <= hi:
                 self._bad_since.pop(attr, None)
@@ -144,11 +153,5 @@ class PlausibilityMonitor:
             return fb, ""
         if len(subst) < len(bad):
             return None, ""
-        return (
-            replace(
-                fb,
-                engine_speed=subst.get("engine_speed", fb.engine_speed),
-                velocity=subst.get("velocity", fb.velocity),
-            ),
-            "",
-        )
+        subst_any: dict[str, Any] = subst  # only float fields (MONITORED)
+        return replace(fb, **subst_any), ""

@@ -73,6 +73,7 @@ class ControllerOutput(ActuatorCommand):
     safe_state: bool = False
     shift_event: str = ""
     sensor_fault: str = ""  # the plausibility monitor tripped: the sensor and why ('' = none)
+    stroke_fault: str = ""  # the stroke monitor tripped: the unit and its stroke ('' = none)
 
     def command_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``Plant.set_command``: the ``ActuatorCommand`` fields."""
