@@ -128,7 +128,9 @@ def make_state(rpm: float, v: float, gear: int) -> MachineState:
     st.velocity = v
     st.gear = gear
     st.gear_target = gear
-    st.pump_displacement_ratio = 1.0
+    # the stroke the law commands (the controller's stroke monitor compares): full stroke driving
+    # (1600 and 2000 rpm), neutral at idle; the motor at maximum (at or above any command)
+    st.pump_displacement_ratio = 1.0 if rpm > 850.0 else 0.0
     st.motor_displacement_ratio = 1.0
     return st
 

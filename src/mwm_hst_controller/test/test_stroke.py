@@ -185,3 +185,17 @@ def test_the_model_may_be_slower_never_faster_than_the_plants_servo() -> None:
         "controller stroke.motor_time_constant_s 0.1 is below plant actuators.d8_time_constant_s "
         "0.2"
     ]
+
+
+def test_a_stale_gap_starts_the_models_again() -> None:
+    """Driving at full stroke, then no state (the node's stale safe output, 0 mA): the servo
+    went to neutral meanwhile. The next state (stroke 0, idle) is the models' new start: no
+    trip, though the last command seen was the full stroke."""
+    c = HstController()
+    f = replace(fb(1.0), engine_speed=1600 * 2 * math.pi / 60, velocity=0.0)
+    for k in range(50):
+        assert not _drive(c, k * DT, f).safe_state
+    assert c.safe_output(stale=True).safe_state
+    idle = replace(fb(0.0), engine_speed=85.0, velocity=0.0)
+    outs = [_drive(c, 2.0 + k * DT, idle) for k in range(100)]
+    assert all(o.stroke_fault == "" for o in outs) and c.stroke.trips == 0

@@ -142,8 +142,11 @@ class HstController:
 
     def safe_output(self, *, stale: bool = False) -> ControllerOutput:
         """Safe output; also resets direction (neutral) and gear sync, so that a recovery
-        re-engages the direction under the speed guard and re-reads the gear from the plant."""
+        re-engages the direction under the speed guard and re-reads the gear from the plant.
+        ``stale``: no plant state: the stroke monitor starts its models again from the next."""
         self.reset()
+        if stale:
+            self.stroke.forget()
         return safe_output(self.params, stale=stale, rejected_inputs=self.rejected_inputs)
 
     # -- the step ------------------------------------------------------------------------------

@@ -112,6 +112,13 @@ class StrokeMonitor:
         for u in self._units:
             u.target = u.model = u.bad_since = None
 
+    def forget(self) -> None:
+        """No state for a while (stale): the servos did what they did; start the models again
+        from the next reading (the latch and the count stay)."""
+        self._t = -math.inf
+        for u in self._units:
+            u.target = u.model = u.bad_since = None
+
     def commanded(self, current_a: float, current_b: float, current_motor: float) -> None:
         """The currents commanded in this step (they act until the next)."""
         pump, motor = self._units
