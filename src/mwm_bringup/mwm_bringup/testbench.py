@@ -609,7 +609,10 @@ def _main(argv: list[str] | None) -> int:
                 classname=s.name,
             )
             results.append(r)
-            print(_line(r.case), flush=True)
+            note = ""
+            if r.run is not None and r.run.health != "ok":  # a failure may be the load's
+                note = f"  [health {r.run.health}: {(r.run.health_reasons or ['?'])[0]}]"
+            print(_line(r.case) + note, flush=True)
     wall = time.perf_counter() - t0
     cases = [r.case for r in results]
     n = {k: sum(c.result == k for c in cases) for k in (PASS, FAIL, ERROR, SKIP)}

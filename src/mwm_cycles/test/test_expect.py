@@ -84,6 +84,20 @@ def test_at_rest_until_and_for_s() -> None:
     assert "to edc_a.open ended (t = 8.00 s)" in od.message
 
 
+def test_reaches_within_and_stays_for() -> None:
+    # v = 2 - (t - 6) < 0.5 from 7.51 s (7.50: exactly 0.5), then falls to 0 and stays
+    ok, late = _expect(
+        "  - {signal: velocity, below: 0.5, after: fault_start, within_s: 2.6, for_s: 1}\n"
+        "  - {signal: velocity, below: 0.5, after: fault_start, within_s: 2.4, for_s: 1}\n"
+    )
+    o_ok, o_late = evaluate([ok, late], _columns())
+    assert o_ok.passed
+    assert o_late.message == (
+        "velocity: expected below 0.5 from 2.4 s after the first fault started (t = 5.00 s), "
+        "t = 7.40 s, for 1 s; was 0.6 at t = 7.40 s, reached it at t = 7.51 s"
+    )
+
+
 def test_never_above_with_abs_and_seen_within() -> None:
     a, b, c = _expect(
         "  - {signal: front_slip, abs: true, never_above: 0.15}\n"

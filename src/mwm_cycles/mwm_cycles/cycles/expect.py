@@ -506,13 +506,14 @@ def evaluate_one(
         seen = f"reached it at t = {t[idx[bads[-1] + 1]]:.2f} s"
     else:
         seen = f"did not stay (was {_fmt(xs[idx[bads[-1]]])} at t = {t[idx[bads[-1]]]:.2f} s)"
+    span = f"for {e.for_s:g} s" if e.for_s is not None else f"to {s_text}"
     # the sample that shows it: at the deadline when it was not there yet, else the last miss
     shown = at if not ok_at(xs[at]) or not bads else idx[bads[-1]]
     return Outcome(
         e,
         False,
         f"{sig}: expected {cond} from {d:g} s after {a_text}, t = {deadline:.2f} s, "
-        f"to {s_text}; was {_fmt(xs[at])} at t = {t[at]:.2f} s, {seen}",
+        f"{span}; was {_fmt(xs[at])} at t = {t[at]:.2f} s, {seen}",
         a,
         stop,
         t[shown],
