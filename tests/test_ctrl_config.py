@@ -176,7 +176,10 @@ def test_describe_shows_ranges_and_read_only_flags(
         k: v for k, v in d.items() if k not in ("use_sim_time", "start_type_description_service")
     }
     doubles = [v for v in ours.values() if v.type == ParameterType.PARAMETER_DOUBLE]
-    assert len(ours) == 49 and len(doubles) == 46
+    from mwm_hst_controller.control.params import SCHEMA
+
+    # every parameter of the schema is declared, no other (55 with the 6 stroke.* ones)
+    assert set(ours) == {p.key for p in SCHEMA} and len(ours) == 55 and len(doubles) == 52
     assert all(len(v.floating_point_range) == 1 for v in doubles)
     r = d["rate_hz"].floating_point_range[0]
     assert (r.from_value, r.to_value) == (1.0, 1000.0)
