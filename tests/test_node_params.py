@@ -150,15 +150,11 @@ def test_recorder_node(
     output, topics = client.describe("recorder_node", ["output", "topics"])
     assert output.read_only and topics.read_only
     (value,) = client.get("recorder_node", ["topics"])
-    assert list(value.string_array_value) == [
-        "machine_state",
-        "actuator_command",
-        "operator_input",
-        "work_environment",
-        "controller_status",
-        "diagnostics",
-        "/clock",
-    ]
+    from mwm_bringup.recorder_params import TOPICS
+
+    # the default: every topic the recorder knows, in its table's order (the CAN bridge's dtc too)
+    assert list(value.string_array_value) == list(TOPICS)
+    assert {"machine_state", "actuator_command", "dtc", "diagnostics", "/clock"} <= set(TOPICS)
 
 
 @pytest.mark.parametrize(

@@ -185,8 +185,10 @@ def test_flood_losses_are_counted_and_reported(
     assert lost > 0 and received == r.counts()[f"{NS}/machine_state"]
     assert received + lost == published
     res = _analyze(str(bag), "--no-plots")
-    assert res.returncode == 0, res.stderr
+    # analysed, and judged: a recording that lost states is degraded (exit 3, health.py)
+    assert res.returncode == 3, res.stderr
     assert f"recorded {received} of {published} states; {lost} lost before the recorder" in (
         res.stdout
     )
     assert "lost before the recorder" in res.stderr
+    assert "health DEGRADED" in res.stdout + res.stderr
