@@ -55,7 +55,9 @@ def start_graph(
 
 @pytest.mark.ros_graph
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize(("scenario", "mode"), [("kick_down", "optimal"), ("mode_b", "normal")])
+@pytest.mark.parametrize(
+    ("scenario", "mode"), [("kick_down", "optimal"), ("tinker_fwd_rev", "normal")]
+)
 def test_lockstep_equals_offline(
     procs: ProcessGroup, workspace: Workspace, tmp_path: Path, scenario: str, mode: str
 ) -> None:
