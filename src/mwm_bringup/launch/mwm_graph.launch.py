@@ -84,8 +84,6 @@ def _nodes(context, *_args, **_kwargs):
     if mismatches:  # the plant and the controller describe different machines
         raise RuntimeError(mismatches[0])
     if cfg.on_bus:
-        from dataclasses import replace
-
         from mwm_can_bridge.hub import free_port
 
         port = int(v["can_hub_port"] or 0)
@@ -94,13 +92,7 @@ def _nodes(context, *_args, **_kwargs):
             v["can_interface"], v["can_channel"], int(v["can_bitrate"] or 0), port, cfg.can_params
         )
         print(f"[mwm_graph.launch] {bus.text()}", flush=True)
-        cfg = replace(
-            cfg,
-            can_interface=bus.interface,
-            can_channel=bus.channel,
-            can_bitrate=bus.bitrate,
-            can_hub_port=port,
-        )
+        cfg = bus.configure(cfg, port)
     actions = []
     for spec in graph_nodes(cfg):
         node = Node(

@@ -20,10 +20,10 @@ as ``-p interface:=... channel:=... bitrate:=...``. No ROS import.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from .graph import hub_url
+from .graph import GraphConfig, hub_url
 
 CLI, FILE, PYTHON_CAN, DEFAULT, HUB = (
     "command line",
@@ -45,6 +45,16 @@ class CanBus:
     def text(self) -> str:
         where = ", ".join(f"{k}: {self.sources[k]}" for k in KEYS)
         return f"CAN bus {self.interface} {self.channel} {self.bitrate} bit/s ({where})"
+
+    def configure(self, cfg: GraphConfig, hub_port: int) -> GraphConfig:
+        """``cfg`` with this bus for its bridges and the hub's port (mwm-graph, launch file)."""
+        return replace(
+            cfg,
+            can_interface=self.interface,
+            can_channel=self.channel,
+            can_bitrate=self.bitrate,
+            can_hub_port=hub_port,
+        )
 
 
 def python_can_config() -> dict[str, Any]:

@@ -46,7 +46,7 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
@@ -416,13 +416,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mwm-graph: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
         print(f"mwm-graph: {bus.text()}", flush=True)
-        cfg = replace(
-            cfg,
-            can_interface=bus.interface,
-            can_channel=bus.channel,
-            can_bitrate=bus.bitrate,
-            can_hub_port=port,
-        )
+        cfg = bus.configure(cfg, port)
     monitor = None
     if not a.no_health:
         from .health import Health

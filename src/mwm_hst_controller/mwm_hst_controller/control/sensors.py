@@ -62,6 +62,19 @@ def sensor_ranges(n_max: float) -> dict[str, tuple[float, float]]:
     }
 
 
+def recovered(
+    since: float | None, t: float, good: bool, recover_s: float
+) -> tuple[bool, float | None]:
+    """One step of a tripped monitor's latch (plausibility and stroke monitor): (released now,
+    the time since which it has been good). It releases once good for ``recover_s``."""
+    if not good:
+        return False, None
+    since = t if since is None else since
+    if t - since >= recover_s - 1e-9:
+        return True, None
+    return False, since
+
+
 class SensorReader:
     """MachineState -> the PlantFeedback the controller's sensors give under the active faults."""
 
@@ -137,15 +150,10 @@ class PlausibilityMonitor:
             if attr in self._last_good:
                 subst[attr] = self._last_good[attr]
         if self.tripped:
-            if bad:
-                self._good_since = None
-            else:
-                if self._good_since is None:
-                    self._good_since = t
-                if t - self._good_since >= self.recover_s - 1e-9:
-                    self.tripped = False
-                    self.reason = ""
-                    self._good_since = None
+            released, self._good_since = recovered(self._good_since, t, not bad, self.recover_s)
+            if released:
+                self.tripped = False
+                self.reason = ""
             if self.tripped:
                 return None, self.reason
         if not bad:

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 from .output_stage import d8_ratio, edc_ratio
 from .params import D8Params, EdcParams, StrokeParams
-from .sensors import RECOVER_S
+from .sensors import RECOVER_S, recovered
 from .signals import PlantFeedback
 
 MAX_STEP_S = 0.1  # [s] a longer gap between two steps advances the model by this much only
@@ -162,13 +162,9 @@ class StrokeMonitor:
                     f"{u.name} commanded {target:.2f}, measured {measured:.2f} for {deb:g} s"
                 )
         if self.tripped:
-            if not all_good or fb.engine_stalled:  # stalled: centred whatever the coils do
-                self._good_since = None
-            else:
-                if self._good_since is None:
-                    self._good_since = t
-                if t - self._good_since >= self.recover_s - 1e-9:
-                    self.tripped = False
-                    self.reason = ""
-                    self._good_since = None
+            good = all_good and not fb.engine_stalled  # stalled: centred whatever the coils do
+            released, self._good_since = recovered(self._good_since, t, good, self.recover_s)
+            if released:
+                self.tripped = False
+                self.reason = ""
         return self.reason
