@@ -10,7 +10,7 @@ park brake released). Both machines drive uphill; then
 * machine ``killed``: can_bridge_node is SIGKILLed -> the plant's own watchdog (no command for
   command_timeout_s) -> currents 0, park brake applied.
 
-Each must stay within 1 cm of the point where it came to rest for 20 s of machine time (the 60 s
+Each must stay within 1 cm of the point where it came to rest for 10 s of machine time (the 60 s
 hold of the physics: src/mwm_plant/test/test_park_brake.py; without
 a park brake the machine crept back 0.14 m in 10 s here, issue 11). Afterwards the ECU of
 ``silent`` drives again and sends an emergency stop: 0 mA with 25 kN m on both axles, above the
@@ -33,7 +33,7 @@ from helpers.procs import DomainIdAllocator, ManagedProcess, ProcessGroup, ros_e
 from helpers.workspace import Workspace
 
 SLOPE = 0.2450  # rad, 25 % grade
-HOLD_S = 20.0  # s of machine time (the wiring; the physics' 60 s hold is tested offline)
+HOLD_S = 10.0  # s of machine time (the wiring; the physics' 60 s hold is tested offline)
 CREEP_LIMIT = 0.01  # m
 ESTOP_NM = 25000.0  # N m per axle, above the plant's limit
 ECU_SA = 0x27

@@ -55,9 +55,8 @@ def start_graph(
 
 @pytest.mark.ros_graph
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize(
-    ("scenario", "mode"), [("kick_down", "optimal"), ("tinker_fwd_rev", "normal")]
-)
+# normal mode forward and reverse; the optimal mode live: tests/test_graph_cycle.py (Mode B)
+@pytest.mark.parametrize(("scenario", "mode"), [("tinker_fwd_rev", "normal")])
 def test_lockstep_equals_offline(
     procs: ProcessGroup, workspace: Workspace, tmp_path: Path, scenario: str, mode: str
 ) -> None:

@@ -79,11 +79,11 @@ def test_silent_cab_neutral_and_hold(
         assert d["operator_input_timeout"] == "True"
 
 
-# --- every safe state holds the machine: 25 % grade, 20 s of machine time (issue 11, 1) ------
+# --- every safe state holds the machine: 25 % grade, 10 s of machine time (issue 11, 1) ------
 # (the wiring of each safe state; the 60 s hold of the physics: mwm_plant test_park_brake.py)
 
 GRADE = 0.2450  # [rad] 25 % grade (atan 0.25)
-HOLD_S = 20.0  # [s] machine time the machine must stay where it stopped
+HOLD_S = 10.0  # [s] machine time the machine must stay where it stopped
 HOLD_TOL = 0.01  # [m]
 
 

@@ -88,8 +88,13 @@ def assert_clean_stop(proc: ManagedProcess, node: str) -> None:
     assert not unclean, f"{node}: {unclean[:5]}\n{out}"
 
 
-@pytest.mark.parametrize("when", ["when_up", "right_after_start"])
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+# each signal at one moment per node (SIGINT once up, SIGTERM right after the start: the
+# handlers of mwm_common.start are in place before rclpy; SIGINT twice: below)
+@pytest.mark.parametrize(
+    ("sig", "when"),
+    [(signal.SIGINT, "when_up"), (signal.SIGTERM, "right_after_start")],
+    ids=["SIGINT-when_up", "SIGTERM-right_after_start"],
+)
 @pytest.mark.parametrize("node", list(NODES))
 def test_signal(
     node: str,

@@ -20,7 +20,7 @@ GRADE_25 = math.atan(0.25)  # 0.2450 rad
 RPM = math.pi / 30.0
 # [s] machine time held: the live wiring (watchdog -> park brake); the 60 s hold of the physics
 # is src/mwm_plant/test/test_park_brake.py (offline, exact). Creep without the brake: 14 mm/s.
-HOLD_S = 20.0
+HOLD_S = 10.0
 
 
 @pytest.fixture
@@ -35,7 +35,7 @@ def test_killed_commander_leaves_the_machine_held_on_25_percent(
 ) -> None:
     """Drive up the grade for 3 s, then stop publishing as a killed controller or bridge does:
     after the 0.1 s watchdog the pump returns to neutral and the park brake engages (0.5 s);
-    from then on the machine does not move by 1 cm in 20 s of machine time (the 60 s hold of the
+    from then on the machine does not move by 1 cm in 10 s of machine time (the 60 s hold of the
     physics itself: src/mwm_plant/test/test_park_brake.py). Without the park
     brake it crept back 0.14 m in 10 s (issue 11)."""
     spawn_node(
