@@ -29,6 +29,9 @@ def test_ecu_back_in_control_after_a_flood(workspace: Workspace, procs: ProcessG
     # counted as wrong_source / unhandled or dropped as superseded by a newer one
     assert int(errs["rx_error.unknown_pgn"]) > 0.3 * r["flood_frames"], r
     assert int(errs["rx_error.wrong_source"]) > 0, r
+    # "after" starts when the hub has relayed the flood's last frame (a real bus has no such
+    # backlog); it lags the flooder's end by 0.5-0.7 s here, by seconds on a slower machine
+    assert r["hub_drained_s"] is not None, r
     before, after = r["before_delivered"], r["after_delivered"]
     assert before[1] > 100 and after[1] > 250, r
     assert after[0] >= 0.8 * after[1], r  # the ECU drives again after the flood

@@ -13,7 +13,9 @@ not know (random 29-bit IDs outside the DBC's PGNs), half DBC messages from othe
 (EEC1 of another engine, HCMD1 from 0x44), 8 random data bytes each.
 
 It prints, before / during / after the flood, the HCMD1 frame-in -> actuator_command-out
-latency and the share of HCMD1 frames that reached the plant topic; the bridge's counters
+latency and the share of HCMD1 frames that reached the plant topic ("during" lasts until the
+hub has relayed the flood's last frame, which on a slow machine lags the flooder's end; "after"
+is the 3 s from then); how long that lag was; the bridge's counters
 (receive queue, command timeouts, rx errors, bus) from its last diagnostics; the bridge's CPU;
 and the time from the flood's end until the ECU is in control again: the first
 actuator_command that carries an HCMD1 sent after the flood's end within 50 ms of it, with
@@ -47,6 +49,9 @@ from bench_bridge import cpu_seconds, start_bridge, teardown  # noqa: E402  (the
 ECU_SA = 0x27
 IN_CONTROL_LATENCY = 0.050  # s: a command this fresh is "the ECU in control"
 NO_RX = [{"can_id": 0x1, "can_mask": 0x1FFFFFFF, "extended": True}]  # hub-side filter: none
+# sent once by the flooder after its last frame: when it reaches us, the hub has relayed the
+# whole flood (PGN 0xFFFE, proprietary B, is not in the DBC: the bridge counts it unknown)
+QUIET_ID = 0x18FFFEFE
 
 
 def flood(url: str, rate: float, seconds: float) -> int:
@@ -85,6 +90,7 @@ def flood(url: str, rate: float, seconds: float) -> int:
             time.sleep(0.001)
     finally:
         elapsed = time.monotonic() - t0
+        bus.send(can.Message(arbitration_id=QUIET_ID, data=bytes(8), is_extended_id=True))
         print(f"FLOOD_DONE {sent} {elapsed:.3f}", flush=True)
         bus.shutdown()
     return 0
@@ -150,7 +156,10 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
         node.create_subscription(DiagnosticArray, "diagnostics", on_diag, QoSProfile(depth=10))
         spin = threading.Thread(target=ex.spin, daemon=True)
         spin.start()
-        bus = can.Bus(interface="remote", channel=hub.url, can_filters=NO_RX)
+        # the ECU's bus receives nothing but the flooder's last frame (filtered in the hub,
+        # which filters every client's frames anyway: no extra load)
+        quiet_rx = [{"can_id": QUIET_ID, "can_mask": 0x1FFFFFFF, "extended": True}]
+        bus = can.Bus(interface="remote", channel=hub.url, can_filters=quiet_rx)
         stop = threading.Event()
 
         def ecu() -> None:
@@ -207,6 +216,16 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
         fl.wait(10)
         cpu_flood = cpu_seconds(proc.pid) - cpu0
         n_flood = int(done[1]) if len(done) >= 2 else 0
+        # the bus is quiet again when the hub has relayed the flood's last frame; on a slow
+        # machine it lags the flooder's end (a real bus has no such backlog: a frame sent
+        # is on the wire), so "after" starts here
+        t_quiet, drained = t_flood1, False
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            m = bus.recv(timeout=0.5)
+            if m is not None and m.arbitration_id == QUIET_ID:
+                t_quiet, drained = time.monotonic(), True
+                break
         time.sleep(after)
         stop.set()
         ecu_thread.join(2)
@@ -234,6 +253,7 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
             "flood_frames": n_flood,
             "flood_seconds": t_flood1 - t_flood0,
             "flood_rate": n_flood / max(t_flood1 - t_flood0, 1e-9),
+            "hub_drained_s": t_quiet - t_flood1 if drained else None,
             "recover_s": recover,
             "bridge_cpu_flood_pct": 100 * cpu_flood / max(t_flood1 - t_flood0, 1e-9),
             "hcmd1_timeouts_during_flood": n_to,
@@ -248,8 +268,8 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
         )
         for label, a, b in (
             ("before", t_ecu + 0.5, t_flood0),
-            ("during", t_flood0, t_flood1),
-            ("after ", t_flood1, t_flood1 + after),
+            ("during", t_flood0, t_quiet),
+            ("after ", t_quiet, t_quiet + after),
         ):
             lats, n_got, n_sent = phase(a, b)
             print(
@@ -257,6 +277,11 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
             )
             out[f"{label.strip()}_delivered"] = [n_got, n_sent]
             out[f"{label.strip()}_p99_ms"] = 1000 * pct(lats, 0.99) if lats else None
+        if drained:
+            lag_ms = 1000 * (t_quiet - t_flood1)
+            print(f"  hub relayed the flood's last frame {lag_ms:.0f} ms after its end")
+        else:
+            print("  hub did NOT relay the flood's last frame within 10 s: 'after' from its end")
         print(f"  bridge CPU during the flood: {out['bridge_cpu_flood_pct']:.0f} % of one core")
         print(f"  HCMD1 command timeouts during the flood (+ <= 1 s after): {n_to}")
         warn = "yes" if out["queue_warn_during_flood"] else "no"
