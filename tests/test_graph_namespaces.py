@@ -47,7 +47,10 @@ def test_two_namespaces_two_clocks(procs: ProcessGroup, ros_env: dict[str, str])
         m1 = start_machine(procs, "/m1")
         probe.wait_for(lambda: clocks["/m1/clock"] and clocks["/m1/clock"][-1] >= AHEAD, 90)
         m2 = start_machine(procs, "/m2")
-        probe.wait_for(lambda: status["/m2"] and status["/m2"][-1] >= 1.0, 90)
+        # both of machine 2's topics: under load the probe may match one long before the other
+        probe.wait_for(
+            lambda: status["/m2"] and status["/m2"][-1] >= 1.0 and clocks["/m2/clock"], 90
+        )
         m1_at_m2 = list(status["/m1"])
         probe.spin_for(0.5)
         assert m1.running and m2.running, m1.output + m2.output
