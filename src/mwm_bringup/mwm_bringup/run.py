@@ -13,7 +13,9 @@ namespaces of one domain keep their own clocks. With a scenario
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
 (SIGINT, then SIGTERM, then SIGKILL) and, with ``--analyze``, prints the analysis of the
 recording. Without a scenario (``--scenario none``) it runs until the ECU command (``--ecu``)
-exits, Ctrl-C or ``--duration``.
+exits, Ctrl-C or ``--duration``. SIGTERM and SIGHUP stop it as Ctrl-C does (the nodes in
+order, then exit 130), and its nodes get SIGTERM when it dies however it dies (SIGKILL too):
+no node outlives a run.
 
 ECU mode (``--controller can``, real time only): the CAN bridge in ECU mode takes the place of
 the controller, the scenario's operator inputs go on the bus as OPI1. The bus is resolved by
@@ -39,6 +41,7 @@ and sets the exit code: 0 ok, 3 degraded,
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import signal
@@ -73,11 +76,26 @@ def executable(package: str, name: str) -> str:
     return str(path)
 
 
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+try:
+    _prctl = ctypes.CDLL(None, use_errno=True).prctl  # looked up here, not in the child
+except (OSError, AttributeError):  # not Linux
+    _prctl = None
+
+
+def _term_with_parent() -> None:
+    """In the child, before exec: SIGTERM to it when mwm-graph dies, however it dies (even by
+    SIGKILL), so that no node outlives the run (it stays set across exec)."""
+    if _prctl is not None:
+        _prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM))
+
+
 def start_process(
     args: list[str], env: dict[str, str] | None = None, cwd: str | None = None
 ) -> subprocess.Popen[str]:
     """A child in a session of its own (its process group is stopped as a whole), without stdin,
-    its stdout and stderr merged into one line-buffered text pipe."""
+    its stdout and stderr merged into one line-buffered text pipe; it gets SIGTERM when this
+    process dies."""
     return subprocess.Popen(
         args,
         env=env,
@@ -88,7 +106,35 @@ def start_process(
         text=True,
         bufsize=1,
         start_new_session=True,
+        preexec_fn=_term_with_parent,
     )
+
+
+class _Stopping:
+    """SIGTERM (and SIGHUP) stop the run as Ctrl-C does: the nodes are stopped in order. Once
+    the nodes are being stopped, further signals are ignored, so that the stop completes."""
+
+    active = False
+
+    @classmethod
+    def handler(cls, signum: int, frame: object) -> None:
+        if not cls.active:
+            cls.active = True
+            raise KeyboardInterrupt
+
+    @classmethod
+    def install(cls) -> None:
+        cls.active = False
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                signal.signal(sig, cls.handler)
+
+    @classmethod
+    def restore(cls) -> None:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            for sig in (signal.SIGTERM, signal.SIGHUP):
+                signal.signal(sig, signal.SIG_DFL)
 
 
 class Proc:
@@ -212,6 +258,7 @@ def run_graph(
         if not quiet:
             print(f"mwm-graph: started {what} as {cfg.namespace or ''}/{name}", flush=True)
 
+    _Stopping.install()
     try:
         # hub, recorder and plant first so that nothing is missed; the plant waits for its
         # subscribers in lockstep mode anyway
@@ -282,12 +329,14 @@ def run_graph(
         res.end = time.monotonic()
         return 130
     finally:
+        _Stopping.active = True  # a SIGTERM now must not cut the stop short
         # in the reverse order of their start (the commanders before the plant, the hub after
         # the bridges), the recorder last, so that it gets everything the others sent
         for p in sorted(reversed(procs), key=lambda p: p.name == "recorder_node"):
             p.stop()
             if p.log is not None:
                 p.log.close()
+        _Stopping.restore()
 
 
 LOCKSTEP_REFUSAL = (
