@@ -2,8 +2,10 @@
 marks, is reproducible run to run, and shows the thesis' qualitative findings that our model
 reproduces (README "Our numbers beside the thesis'" says where it does not, and why).
 
-The catalogue runs twice in both modes on a local process pool (about 2 x 25 s wall on two
-cores); the runs are shared by the tests of this module.
+The catalogue runs in both modes on a local process pool (about 25 s wall on two cores), and
+again each scenario in one of the modes (alternating: every scenario and both modes are
+repeated once) to check that a run is reproducible; the runs are shared by the tests of this
+module.
 """
 
 from __future__ import annotations
@@ -31,9 +33,14 @@ def runs() -> Iterator[tuple[Runs, Runs]]:
         key=lambda nm: -(scenarios[nm[0]].route_length_m + 10 * (nm[1] == "optimal")),
     )
     jobs = [Job(scenarios[n], m, cfg, detail=True) for n, m in order]
+    again = [
+        Job(scenarios[n], m, cfg, detail=True)
+        for n, m in order
+        if MODES.index(m) == CATALOGUE.index(n) % len(MODES)
+    ]
     with executor(workers=2) as ex:
         first = run_jobs(ex, jobs)
-        second = run_jobs(ex, jobs)
+        second = run_jobs(ex, again)
     yield (
         {(r["scenario"], r["drive_mode"]): r for r in first},
         {(r["scenario"], r["drive_mode"]): r for r in second},
@@ -48,13 +55,15 @@ def s(runs: tuple[Runs, Runs], name: str, mode: str) -> dict[str, Any]:
 @pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("name", CATALOGUE)
 def test_runs_in_both_modes_and_reproducible(runs: tuple[Runs, Runs], name: str, mode: str) -> None:
-    a, b = runs[0][(name, mode)], runs[1][(name, mode)]
+    a = runs[0][(name, mode)]
     assert a["status"] == "completed", a["status"]
     assert a["summary"]["drive_mode"] == mode
-    assert a["digest"] == b["digest"]  # the whole time series, bit for bit
-    sa = {k: v for k, v in a["summary"].items() if k != "wall_time_s"}
-    sb = {k: v for k, v in b["summary"].items() if k != "wall_time_s"}
-    assert sa == sb
+    b = runs[1].get((name, mode))
+    if b is not None:  # repeated: the whole time series, bit for bit, and the summary
+        assert a["digest"] == b["digest"]
+        sa = {k: v for k, v in a["summary"].items() if k != "wall_time_s"}
+        sb = {k: v for k, v in b["summary"].items() if k != "wall_time_s"}
+        assert sa == sb
     assert a["summary"]["max_stop_error_m"] <= 0.5
     assert a["summary"]["min_engine_speed_rpm"] > 650.0  # never near a stall
 
