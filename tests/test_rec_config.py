@@ -22,7 +22,11 @@ def _run(ws: Workspace, env: dict[str, str], *ros_args: str) -> subprocess.Compl
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
-        ([], "recorder_node: output: required"),
+        (
+            [],
+            "recorder_node: output: required: the rosbag2 folder to create (must not exist): "
+            "add --ros-args -p output:=DIR",
+        ),
         (
             ["-p", "flush_period_s:=5.0"],
             "flush_period_s: 5.0 is out of range (allowed: a number in [0.05, 1])",

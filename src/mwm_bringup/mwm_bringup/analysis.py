@@ -3,7 +3,9 @@
 Prints the summary of the working cycle recorded in BAG: fuel used [l], cycle time [s],
 distance [m], energy flows [kJ], time in each gear [s], maximum loop pressures [bar], and the
 completeness of the recording (state messages, gaps in machine time, messages lost before the
-recorder). Writes summary.json, the time series (timeseries.csv, which pandas reads) and the
+recorder). BAG is a rosbag2 folder or an .mcap file (also one without its metadata.yaml).
+Writes summary.json, the time series (timeseries.csv, which pandas reads; with ``--parquet``
+also timeseries.parquet, which needs pyarrow: without it one line, exit 2) and the
 thesis-style plots (plots/time.png, plots/path.png: pedal/joystick, gear, engine speed,
 displacements, pressures, speed, slips) to --out (default: BAG/analysis). ``--json`` prints the
 summary as one JSON object.
@@ -21,11 +23,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 from typing import Any
 
+from mwm_common.cli import ArgumentParser, require_parquet, run_tool
 from mwm_common.ros_messages import msg_to_dict
 
 from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
@@ -265,20 +267,23 @@ def format_summary(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    try:
-        return _main(argv)
-    except BrokenPipeError:  # `mwm-analyze BAG | head`: the reader left
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
-
-
-def _main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="mwm-analyze", description=__doc__.split("\n")[0])
-    ap.add_argument("bag", help="rosbag2 folder (metadata.yaml + MCAP) or an MCAP file")
-    ap.add_argument("--out", default="", help="output folder (default BAG/analysis)")
+def build_parser() -> argparse.ArgumentParser:
+    ap = ArgumentParser(prog="mwm-analyze", description=__doc__.split("\n")[0])
+    ap.add_argument(
+        "bag",
+        metavar="BAG",
+        help="the recording: a rosbag2 folder (metadata.yaml + MCAP, or SQLite) or an .mcap file",
+    )
+    ap.add_argument(
+        "--out", default="", metavar="DIR", help="output folder (default: BAG/analysis)"
+    )
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--no-plots", action="store_true", help="no PNG figures (faster)")
+    ap.add_argument(
+        "--parquet",
+        action="store_true",
+        help="the time series also as timeseries.parquet (needs pyarrow; CSV always)",
+    )
     ap.add_argument(
         "--partial",
         action="store_true",
@@ -290,7 +295,13 @@ def _main(argv: list[str] | None = None) -> int:
         help="rewrite a recording left by a crash or damaged from its whole chunks, so that "
         "every reader opens it (the original is kept as <file>.orig); no analysis",
     )
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    if a.parquet:
+        require_parquet("mwm-analyze --parquet")
     bag = Path(a.bag)
     try:
         if a.repair:
@@ -329,7 +340,10 @@ def _main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     import pandas as pd
 
-    pd.DataFrame(cols).to_csv(out / "timeseries.csv", index=False)
+    frame = pd.DataFrame(cols)
+    frame.to_csv(out / "timeseries.csv", index=False)
+    if a.parquet:
+        frame.to_parquet(out / "timeseries.parquet", index=False)
     plots: list[str] = []
     if not a.no_plots:
         try:
@@ -341,16 +355,20 @@ def _main(argv: list[str] | None = None) -> int:
         except ImportError:  # pragma: no cover - mwm_cycles is part of the workspace
             pass
     summary["outputs"] = {"timeseries": str(out / "timeseries.csv"), "plots": plots}
+    if a.parquet:
+        summary["outputs"]["timeseries_parquet"] = str(out / "timeseries.parquet")
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if a.json:
         print(json.dumps(summary))
     else:
         print(format_summary(summary))
         print(f"time series: {out / 'timeseries.csv'}")
+        if a.parquet:
+            print(f"time series: {out / 'timeseries.parquet'}")
         for p in plots:
             print(f"plot: {p}")
     return exit_code(summary["health"])
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_tool("mwm-analyze", main))

@@ -16,10 +16,10 @@ next ``machine_state`` (the scenario's and the runtime faults).
 
 from __future__ import annotations
 
-import argparse
 import sys
 from typing import Any
 
+from mwm_common.cli import ArgumentParser, run_tool
 from mwm_common.faults import FaultError, markdown_table, parse_faults
 
 SERVICE = "plant_node/inject_fault"
@@ -75,17 +75,38 @@ def _status(namespace: str, timeout: float) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="mwm-fault",
         description="Inject or clear faults in a running plant_node; list the fault catalogue.",
     )
-    ap.add_argument("action", choices=["inject", "clear", "status", "list"])
-    ap.add_argument("faults", nargs="?", default="", help="TARGET.MODE[=VALUE], several with ';'")
     ap.add_argument(
-        "--duration", type=float, default=0.0, help="[s] machine time; 0 = until cleared"
+        "action",
+        choices=["inject", "clear", "status", "list"],
+        help="inject or clear FAULTS (clear without FAULTS: all), status: the active faults, "
+        "list: the catalogue",
     )
-    ap.add_argument("--namespace", default="", help="the plant's namespace, e.g. /m2")
-    ap.add_argument("--timeout", type=float, default=10.0, help="[s] to wait for the plant")
+    ap.add_argument(
+        "faults",
+        nargs="?",
+        default="",
+        metavar="FAULTS",
+        help="TARGET.MODE[=VALUE], several joined with ';' (mwm-fault list)",
+    )
+    ap.add_argument(
+        "--duration",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="inject for S s of machine time, then clear (default 0: until cleared)",
+    )
+    ap.add_argument("--namespace", default="", metavar="NS", help="the plant's namespace, e.g. /m2")
+    ap.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="seconds to wait for the plant to answer (default 10)",
+    )
     a = ap.parse_args(argv)
     if a.action == "list":
         print(markdown_table())
@@ -118,4 +139,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_tool("mwm-fault", main))

@@ -57,7 +57,10 @@ class RecorderNode(Node):
         check_declared(self)  # before the folder is created
         out = values["output"]
         if not out:
-            raise UserError("output: required: the rosbag2 folder to create (must not exist)")
+            raise UserError(
+                "output: required: the rosbag2 folder to create (must not exist): "
+                "add --ros-args -p output:=DIR"
+            )
         self.path = Path(out)
         if self.path.exists():
             raise UserError(f"output: {out!r} exists; a recording needs a new folder")

@@ -38,7 +38,6 @@ and sets the exit code: 0 ok, 3 degraded,
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import signal
@@ -49,6 +48,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
+
+from mwm_common.cli import ArgumentParser
 
 from .graph import (
     CONTROLLERS,
@@ -311,11 +312,20 @@ def _add_health(summary_file: str, verdict: dict[str, object]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="mwm-graph", description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="mwm-graph", description=__doc__.split("\n")[0])
     ap.add_argument(
-        "--scenario", default="mode_b", help="scenario name or file; 'none' (or '') = no driver"
+        "--scenario",
+        default="mode_b",
+        metavar="NAME|FILE",
+        help="the driver's scenario: a shipped name (mwm-sim list) or a file; 'none' (or '') = "
+        "no driver (default mode_b)",
     )
-    ap.add_argument("--drive-mode", default="", choices=["", "normal", "optimal"])
+    ap.add_argument(
+        "--drive-mode",
+        default="",
+        choices=["", "normal", "optimal"],
+        help="drive mode of the controller (default: the scenario's)",
+    )
     ap.add_argument(
         "--real-time",
         action="store_true",
@@ -331,8 +341,15 @@ def main(argv: list[str] | None = None) -> int:
         help="node: controller_node; can: an ECU on the CAN bus; loop: controller_node as an "
         "ECU on the bus",
     )
-    ap.add_argument("--plant-params", default="")
-    ap.add_argument("--controller-params", default="")
+    ap.add_argument(
+        "--plant-params", default="", metavar="FILE", help="plant_node's ROS parameter file"
+    )
+    ap.add_argument(
+        "--controller-params",
+        default="",
+        metavar="FILE",
+        help="controller_node's ROS parameter file",
+    )
     ap.add_argument("--can-params", default="", help="CAN bridge ROS parameter file")
     ap.add_argument("--can-interface", default="", help="python-can interface of the bridges")
     ap.add_argument("--can-channel", default="", help="CAN channel of the bridges")
@@ -348,10 +365,21 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--ecu", default="", help="shell command of the ECU program to start")
     ap.add_argument("--record", default="", help="rosbag2 (MCAP) folder to record into")
-    ap.add_argument("--summary-file", default="")
+    ap.add_argument(
+        "--summary-file",
+        default="",
+        metavar="FILE",
+        help="the driver's summary JSON, with the health verdict added",
+    )
     ap.add_argument("--log-dir", default="", help="write each node's output to DIR/<node>.log")
     ap.add_argument("--duration", type=float, default=0.0, help="stop after S s wall (0: never)")
-    ap.add_argument("--timeout", type=float, default=3600.0)
+    ap.add_argument(
+        "--timeout",
+        type=float,
+        default=3600.0,
+        metavar="S",
+        help="give up (stop the graph, exit 1) after S s wall (default 3600)",
+    )
     ap.add_argument("--analyze", action="store_true", help="analyse the recording at the end")
     ap.add_argument("--out", default="", help="with --analyze: folder for summary and plots")
     ap.add_argument(
@@ -454,4 +482,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mwm_common.cli import run_tool
+
+    sys.exit(run_tool("mwm-graph", main))

@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
 import re
 import subprocess
 import sys
@@ -538,9 +537,6 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(f"mwm-test: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
-    except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_FAIL
 
 
 class _Parser(argparse.ArgumentParser):
@@ -551,7 +547,13 @@ class _Parser(argparse.ArgumentParser):
 def _main(argv: list[str] | None) -> int:
     ap = _Parser(prog="mwm-test", description=__doc__.split("\n")[0])
     ap.add_argument("suites", nargs="*", help="suite files or scenarios (default: the fault suite)")
-    ap.add_argument("--controller", default="node", choices=BACKENDS)
+    ap.add_argument(
+        "--controller",
+        default="node",
+        choices=BACKENDS,
+        help="node: through the lockstep graph (default); loop: the built-in controller as an "
+        "ECU on CAN; can: your ECU on the bus",
+    )
     ap.add_argument("--offline", action="store_true", help="in-process, no ROS (node only)")
     ap.add_argument("--junit", default="", help="write JUnit XML to FILE")
     ap.add_argument("--report", default="", help="write report.md and plots to DIR")
@@ -656,4 +658,6 @@ def _main(argv: list[str] | None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mwm_common.cli import run_tool
+
+    sys.exit(run_tool("mwm-test", main))

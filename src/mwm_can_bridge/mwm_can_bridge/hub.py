@@ -12,11 +12,15 @@ The hub listens on loopback only.
 
 from __future__ import annotations
 
+import argparse
+import os
+import signal
 import socket
 import subprocess
 import sys
 import time
 import uuid
+from collections.abc import Callable
 from types import TracebackType
 
 
@@ -26,11 +30,53 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def port_problem(port: int) -> str | None:
+    """Why the hub cannot listen on 127.0.0.1:``port`` (in use, not allowed), or None."""
+    if not 1 <= port <= 65535:
+        return f"--port {port}: not a TCP port (1-65535; leave --port out for a free one)"
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the hub's server does
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError as exc:
+            return (
+                f"--port {port}: cannot listen on 127.0.0.1:{port} ({exc.strerror}); choose "
+                "another port or leave --port out for a free one"
+            )
+    return None
+
+
+def _die_with_parent() -> Callable[[], None] | None:
+    """Linux: a function for ``Popen(preexec_fn=...)`` after which the child gets SIGTERM when
+    this process dies, however it dies (SIGKILL too), so that no hub is left holding the port.
+    Resolved here, in the parent: between fork and exec the child only calls it."""
+    try:
+        import ctypes
+
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return None
+    parent = os.getpid()
+
+    def preexec() -> None:  # pragma: no cover - runs in the child
+        prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the parent died before prctl took effect
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    return preexec
+
+
 class CanHub:
-    def __init__(self, port: int | None = None, channel: str | None = None) -> None:
+    """``die_with_parent``: the hub process ends with the thread that started it (Linux); only
+    for a process that starts it from its main thread and keeps that thread (``can_hub``)."""
+
+    def __init__(
+        self, port: int | None = None, channel: str | None = None, die_with_parent: bool = False
+    ) -> None:
         self.port = port or free_port()
         self.channel = channel or f"mwm-{uuid.uuid4().hex[:8]}"
         self.proc: subprocess.Popen[bytes] | None = None
+        self.die_with_parent = die_with_parent and sys.platform.startswith("linux")
 
     @property
     def url(self) -> str:
@@ -54,7 +100,11 @@ class CanHub:
             str(self.port),
         ]
         self.proc = subprocess.Popen(
-            cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL
+            cmd,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            stdin=subprocess.DEVNULL,
+            preexec_fn=_die_with_parent() if self.die_with_parent else None,
         )
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -92,27 +142,46 @@ class CanHub:
 
 def main(argv: list[str] | None = None) -> int:
     """``can_hub [--port PORT] [--channel NAME]`` (``python -m mwm_can_bridge.hub [PORT]``):
-    run a hub until Ctrl-C / SIGTERM. Prints ``CAN hub ready: ws://127.0.0.1:PORT/`` once it
-    listens (mwm-graph waits for that line). Arguments after ``--ros-args`` are ignored."""
-    import argparse
-    import signal
+    run a hub until Ctrl-C / SIGTERM, then stop it: the port is free again and no hub process
+    is left (also when this process is killed: the hub dies with it). Prints ``CAN hub ready:
+    ws://127.0.0.1:PORT/`` once it listens (mwm-graph waits for that line). A port that is in
+    use or no port: one line, exit 2. Arguments after ``--ros-args`` are ignored."""
+    from mwm_common.cli import ArgumentParser
 
     args = list(sys.argv[1:] if argv is None else argv)
     if "--ros-args" in args:
         args = args[: args.index("--ros-args")]
-    ap = argparse.ArgumentParser(prog="can_hub", description="user-space CAN hub (loopback)")
+    ap = ArgumentParser(prog="can_hub", description="user-space CAN hub (loopback)")
     ap.add_argument("port_pos", nargs="?", type=int, default=0, help=argparse.SUPPRESS)
-    ap.add_argument("--port", type=int, default=0, help="TCP port (default: a free one)")
-    ap.add_argument("--channel", default=None, help="the hub's virtual channel name")
+    ap.add_argument(
+        "--port", type=int, default=0, help="TCP port on 127.0.0.1 (default: a free one)"
+    )
+    ap.add_argument(
+        "--channel",
+        default=None,
+        metavar="NAME",
+        help="the hub's virtual channel name (default: mwm-<random>)",
+    )
     a = ap.parse_args(args)
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
-    try:
-        hub = CanHub(a.port or a.port_pos or None, a.channel).start()
-    except (RuntimeError, TimeoutError, OSError) as exc:
-        print(f"can_hub: {exc}", file=sys.stderr)
-        return 1
-    print(f"CAN hub ready: {hub.url} (channel {hub.channel}); Ctrl-C stops", flush=True)
-    try:
+    port = a.port or a.port_pos
+    if port:
+        problem = port_problem(port)
+        if problem:
+            print(f"can_hub: {problem}", file=sys.stderr)
+            return 2
+
+    def stop(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    hub = CanHub(port or None, a.channel, die_with_parent=True)
+    try:  # a SIGTERM from here on stops the hub process, also while it starts
+        try:
+            hub.start()
+        except (RuntimeError, TimeoutError, OSError) as exc:
+            print(f"can_hub: {exc}", file=sys.stderr)
+            return 1
+        print(f"CAN hub ready: {hub.url} (channel {hub.channel}); Ctrl-C stops", flush=True)
         assert hub.proc is not None
         code = hub.proc.wait()
         if code:
@@ -121,9 +190,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM: the stop goes on
         hub.stop()
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from mwm_common.cli import run_tool
+
+    sys.exit(run_tool("can_hub", main))

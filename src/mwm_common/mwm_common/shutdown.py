@@ -44,6 +44,14 @@ def ignore_stop_signals() -> None:
             signal.signal(sig, signal.SIG_IGN)
 
 
+def restore_default_signals() -> None:
+    """Python's own SIGINT (``KeyboardInterrupt``) and SIGTERM (the process ends) again: for a
+    command-line tool, which `mwm_common.start` also starts."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def stop_requested() -> int | None:
     """The first stop signal received since the handlers were installed, or None."""
     return _requested[0] if _requested else None

@@ -80,5 +80,6 @@ def test_start_refuses_an_unknown_executable_name() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
     assert out.stderr.strip() == (
-        "no_such_node: not a node executable (no mwm_common.nodes entry point)"
+        "no_such_node: not a node executable (no mwm_common.nodes entry point) nor a tool "
+        "(no mwm_common.tools entry point)"
     )

@@ -105,3 +105,32 @@ def test_compare_layout(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> N
     assert table.splitlines()[0].startswith("Table 6.1")
     assert "0.2000 | 0.1322" in table and "100.0 | 150.3" in table
     assert "-50.0 | -13.7" in table and "-50.0 | -26.4" in table
+
+
+def test_optimizer_status_says_converged_or_not() -> None:
+    """The optimize report's last line: scipy's message and whether it is an optimum (the
+    not-converged case runs for real in test_study.py)."""
+    from mwm_cycles.cycles.cli import optimizer_status
+    from mwm_cycles.cycles.study import OptimizeResult
+
+    res = OptimizeResult(
+        ["optimal.n_ps_rpm"],
+        {},
+        {},
+        {},
+        60.0,
+        [],
+        1.0,
+        "Optimization terminated successfully.",
+        converged=True,
+        generations=5,
+    )
+    assert optimizer_status(res) == (
+        "  optimizer: differential evolution, 5 generations: converged "
+        "(Optimization terminated successfully.)"
+    )
+    res.converged, res.message = False, "Maximum number of iterations has been exceeded."
+    assert optimizer_status(res) == (
+        "  optimizer: differential evolution, 5 generations: NOT converged (Maximum number of "
+        "iterations has been exceeded.): the best found, not an optimum; raise --budget"
+    )

@@ -3,13 +3,16 @@ optimiser with a small budget."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import pytest
 
+from mwm_cycles.cycles.cli import main as cli_main
 from mwm_cycles.cycles.runner import MachineConfig, parameter_value, split_overrides
 from mwm_cycles.cycles.scenario import load_scenario
-from mwm_cycles.cycles.study import objective, optimize, parse_bounds, parse_grid, sweep
+from mwm_cycles.cycles.study import objective, parse_bounds, parse_grid, sweep
 
 GRID = {"optimal.n_ps_rpm": [1100.0, 1400.0, 1800.0]}
 
@@ -66,18 +69,24 @@ def test_objective() -> None:
     assert objective({"completed": False}, 100.0) >= 1e3
 
 
-def test_optimize_small_budget() -> None:
-    sc = load_scenario("mode_b")
-    res = optimize(
-        sc,
-        {"optimal.n_ps_rpm": (1000.0, 1600.0)},
-        budget=6,
-        time_limit_s=70.0,
-        workers=2,
-    )
-    d = res.as_dict()
-    assert 1000.0 <= res.best["optimal.n_ps_rpm"] <= 1600.0
-    assert res.best_row["completed"] and res.best_row["cycle_time_s"] <= 70.0
+def test_optimize_small_budget(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`mwm-sim optimize` (in process) with a budget too small to converge in: the best is
+    within the bounds and never worse than the defaults, and the report says that the optimizer
+    stopped at its generation limit rather than presenting an optimum."""
+    args = ["optimize", "mode_b", "--param", "optimal.n_ps_rpm=1000:1600", "--budget", "6"]
+    assert cli_main([*args, "--max-time", "70", "--workers", "2", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    d = json.loads((tmp_path / "optimize.json").read_text())
+    assert 1000.0 <= d["best"]["optimal.n_ps_rpm"] <= 1600.0
+    best, base = d["best_run"], d["baseline_run"]
+    assert best["completed"] and best["cycle_time_s"] <= 70.0
     # the defaults (n_ps 1100) are in the first population: the best is never worse
-    assert res.best_row["fuel_l"] <= res.baseline["fuel_l"] + 1e-12
+    assert best["fuel_l"] <= base["fuel_l"] + 1e-12
     assert d["evaluations"] >= 4 and math.isfinite(d["fuel_saving_pct"])
+    # a budget of 6 allows 2 generations (study.optimize: maxiter = budget // popsize - 1)
+    assert (d["converged"], d["generations"]) == (False, 2)
+    assert d["message"] == "Maximum number of iterations has been exceeded."
+    assert out[-1] == (
+        "  optimizer: differential evolution, 2 generations: NOT converged (Maximum number of "
+        "iterations has been exceeded.): the best found, not an optimum; raise --budget"
+    )

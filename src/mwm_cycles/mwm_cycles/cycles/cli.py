@@ -25,6 +25,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from mwm_common.cli import ArgumentParser, require_parquet, run_tool
+from mwm_common.errors import UserError
+
 from .metrics import json_safe
 from .scenario import Scenario, ScenarioError, load_scenario, parse_set, shipped_names
 
@@ -93,12 +96,6 @@ class _Progress:
             sys.stderr.write("\n")
 
 
-def _has_pyarrow() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("pyarrow") is not None
-
-
 def _write_json(path: Path, obj: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(obj, indent=2, default=_json_default) + "\n", encoding="utf-8")
@@ -139,8 +136,10 @@ def run_one(
     out_dir: Path | None,
     plots: bool = True,
     quiet: bool = False,
+    parquet: bool = False,
 ) -> Any:
-    """Run, write the time series, summary and plots; returns the RunResult."""
+    """Run, write the time series (CSV, also parquet if asked), summary and plots; returns the
+    RunResult."""
     from .runner import run_scenario
 
     label = f"{scenario.name} ({mode or scenario.drive_mode})"
@@ -154,7 +153,7 @@ def run_one(
         df = res.frame()
         df.to_csv(out_dir / "timeseries.csv", index=False, float_format="%.9g")
         files = ["timeseries.csv", "summary.json"]
-        if _has_pyarrow():  # optional: parquet as well when pyarrow is installed
+        if parquet:  # checked before the run: pyarrow is installed
             df.to_parquet(out_dir / "timeseries.parquet", index=False)
             files.append("timeseries.parquet")
         if plots:
@@ -172,11 +171,21 @@ def run_one(
 def cmd_run(args: argparse.Namespace) -> int:
     from .metrics import format_summary
 
+    if args.parquet:
+        require_parquet("mwm-sim run --parquet")
     (scenario,) = _load([args.scenario], args.set or ())
     cfg = _config(args)
     mode = args.drive_mode or scenario.drive_mode
     out = Path(args.out) if args.out else Path("out") / f"{scenario.name}-{mode}"
-    res = run_one(scenario, mode, cfg, out, plots=not args.no_plots, quiet=args.quiet)
+    res = run_one(
+        scenario,
+        mode,
+        cfg,
+        out,
+        plots=not args.no_plots,
+        quiet=args.quiet,
+        parquet=args.parquet,
+    )
     if args.json:
         print(json.dumps(json_safe(res.summary)))
     else:
@@ -407,7 +416,18 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             f"({base['status']})"
         )
         print(f"  fuel {d['fuel_saving_pct']:+.1f} % against the defaults; wrote {out}/")
+        print(optimizer_status(res))
     return 0 if res.best_row.get("completed") else 1
+
+
+def optimizer_status(res: Any) -> str:
+    """How the optimizer ended, in its own words: converged, or stopped by the budget (then the
+    best point is the best found so far, not an optimum)."""
+    head = f"  optimizer: differential evolution, {res.generations} generations: "
+    message = " ".join(str(res.message).split())
+    if res.converged:
+        return head + f"converged ({message})"
+    return head + f"NOT converged ({message}): the best found, not an optimum; raise --budget"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -416,7 +436,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="mwm-sim",
         description="Working cycles of the mwm-hil telehandler emulator, offline.",
     )
@@ -448,7 +468,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
     p = sub.add_parser("list", help="the shipped scenarios")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the list as one JSON array")
     p.set_defaults(fn=cmd_list)
 
     p = sub.add_parser("run", help="run one scenario offline: time series, plots, summary")
@@ -467,6 +487,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="a plant or controller parameter, e.g. optimal.n_ps_rpm=1200",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument(
+        "--parquet",
+        action="store_true",
+        help="the time series also as timeseries.parquet (needs pyarrow; CSV always)",
+    )
     p.set_defaults(fn=cmd_run)
 
     p = sub.add_parser("compare", help="normal vs optimal, laid out like Tables 6.1/6.2")
@@ -474,13 +499,19 @@ def build_parser() -> argparse.ArgumentParser:
         "scenarios", nargs="*", help="names, globs or paths (default: those with thesis numbers)"
     )
     common(p, mode=False)
-    p.add_argument("--param", dest="param_values", action="append", metavar="KEY=VALUE")
+    p.add_argument(
+        "--param",
+        dest="param_values",
+        action="append",
+        metavar="KEY=VALUE",
+        help="a plant or controller parameter for every run, e.g. optimal.n_ps_rpm=1200",
+    )
     p.add_argument("--workers", type=int, help="local processes (default: CPU count)")
     p.add_argument("--cluster", metavar="ADDRESS", help="Dask scheduler address")
     p.set_defaults(fn=cmd_compare)
 
     p = sub.add_parser("sweep", help="grid sweep of plant/controller parameters")
-    p.add_argument("scenarios", nargs="+")
+    p.add_argument("scenarios", nargs="+", help="names, globs or paths of the scenarios")
     common(p)
     p.add_argument(
         "--param",
@@ -499,7 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_sweep)
 
     p = sub.add_parser("optimize", help="tune parameters for least fuel under a time limit")
-    p.add_argument("scenario")
+    p.add_argument("scenario", help="name or path of the scenario")
     common(p)
     p.add_argument(
         "--param",
@@ -517,7 +548,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="cycle time limit [s] (default: the normal mode's time)",
     )
     p.add_argument("--budget", type=int, default=60, help="about this many runs (default 60)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument(
+        "--seed", type=int, default=1, help="seed of the optimizer's random numbers (default 1)"
+    )
     p.add_argument("--workers", type=int, help="local processes (default: CPU count)")
     p.add_argument("--cluster", metavar="ADDRESS", help="Dask scheduler address")
     p.set_defaults(fn=cmd_optimize)
@@ -529,10 +562,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         return int(args.fn(args))
-    except (ScenarioError, FileNotFoundError, ValueError) as exc:
-        print(f"mwm-sim: {exc}", file=sys.stderr)
+    except (ScenarioError, FileNotFoundError, ValueError, UserError) as exc:
+        print(f"mwm-sim: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(run_tool("mwm-sim", main))

@@ -244,6 +244,12 @@ class OptimizeResult:
     evaluations: list[dict[str, Any]]
     wall_s: float
     message: str
+    """The optimizer's own words on how it ended (scipy's ``OptimizeResult.message``)."""
+    converged: bool = False
+    """True when the population converged (scipy's ``success``); False when it stopped at the
+    budget's number of generations ("Maximum number of iterations has been exceeded.")."""
+    generations: int = 0
+    """Generations of differential evolution run (scipy's ``nit``)."""
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -262,6 +268,8 @@ class OptimizeResult:
             ),
             "wall_time_s": self.wall_s,
             "message": self.message,
+            "converged": self.converged,
+            "generations": self.generations,
         }
 
 
@@ -391,4 +399,6 @@ def optimize(
         ev.evaluations,
         time.perf_counter() - t0,
         str(res.message),
+        bool(res.success),
+        int(res.nit),
     )

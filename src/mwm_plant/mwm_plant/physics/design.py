@@ -17,53 +17,83 @@ import json
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
 from .params import ParameterError, load_params
 
 G = 9.81
 
 
+def _f(what: str, unit: str = "") -> Any:
+    """A field with its name in words and its unit: what ``mwm-hst-design`` prints."""
+    return field(metadata={"what": what, "unit": unit})
+
+
 @dataclass(frozen=True)
 class DesignInput:
-    mass_kg: float  # m_CoG (loaded)
-    wheel_radius_m: float  # r_w
-    engine_power_w: float  # P_max
-    engine_speed_rpm: float  # n_max^P (pump speed = engine speed)
-    grade_pct: float  # delta, maximum grade ability
-    rolling_resistance: float  # f_r
-    adhesion: float  # mu_L
-    v_max_kmh: float  # maximum vehicle speed
-    v_max_first_kmh: float  # maximum speed in first gear (two-speed gearbox)
-    gears: int  # Z
-    eta_gearbox: float  # eta_GB
-    eta_hst: float  # eta_HST
-    motor_displacement_cc: float  # V_max^M of the chosen motor frame
-    delta_p_bar: float  # design pressure difference
-    eta_mh_motor: float  # eta_mh^M
-    eta_v_pump: float  # eta_v^P
-    motor_ratio_range: float  # R^M = V_max^M / V_min^M
-    second_gear_ratio: float  # i_2 (including the final drive)
+    mass_kg: float = _f("loaded mass m_CoG", "kg")
+    wheel_radius_m: float = _f("wheel radius r_w (dynamic)", "m")
+    engine_power_w: float = _f("engine maximum power P_max", "W")
+    engine_speed_rpm: float = _f("maximum pump (engine) speed n_max^P", "rpm")
+    grade_pct: float = _f("grade ability demand delta", "%")
+    rolling_resistance: float = _f("rolling resistance coefficient f_r")
+    adhesion: float = _f("longitudinal friction (adhesion) coefficient mu_L")
+    v_max_kmh: float = _f("maximum vehicle speed demand v_max", "km/h")
+    v_max_first_kmh: float = _f("maximum speed in first gear v_max^1", "km/h")
+    gears: int = _f("number of speed gears Z")
+    eta_gearbox: float = _f("gearbox efficiency eta_GB (with the differential)")
+    eta_hst: float = _f("HST efficiency eta_HST")
+    motor_displacement_cc: float = _f("maximum motor displacement V_max^M", "cm3")
+    delta_p_bar: float = _f("design pressure difference Delta p (relief setting)", "bar")
+    eta_mh_motor: float = _f("motor mechanical-hydraulic efficiency eta_mh^M")
+    eta_v_pump: float = _f("pump volumetric efficiency eta_v^P")
+    motor_ratio_range: float = _f("motor ratio range R^M = V_max^M / V_min^M")
+    second_gear_ratio: float = _f("second gear ratio i_2 (with the final drive)")
 
 
 @dataclass(frozen=True)
 class DesignResult:
-    slope_rad: float  # (3.1)
-    tractive_force_n: float  # (3.2), adhesion-limited
-    adhesion_limited: bool
-    corner_power_w: float  # (3.3)
-    r_gm: float  # (3.4)
-    r_hst: float  # (3.5)
-    selection: str  # Table 3.1
-    motor_corner_power_w: float  # (3.7)
-    motor_max_torque_nm: float  # (3.8)
-    wheel_max_torque_nm: float  # (3.9)
-    first_gear_ratio: float  # (3.10), including the final drive
-    motor_max_speed_rpm: float  # (3.11)
-    pump_displacement_constant_cc: float  # (3.12)
-    pump_displacement_variable_cc: float  # (3.13)
-    pump_displacement_two_speed_cc: float  # (3.14)
-    motor_min_displacement_cc: float  # (3.15), see module note
+    slope_rad: float = _f("(3.1) slope angle theta", "rad")
+    tractive_force_n: float = _f("(3.2) tractive force needed F_W", "N")
+    adhesion_limited: bool = _f("(3.2) F_W limited by adhesion (m_CoG g mu_L)")
+    corner_power_w: float = _f("(3.3) corner power P_C = F_W v_max", "W")
+    r_gm: float = _f("(3.4) ratio range of gearbox and HST together R_GM")
+    r_hst: float = _f("(3.5) HST ratio range per gear R_HST")
+    selection: str = _f("Table 3.1 pump and motor")
+    motor_corner_power_w: float = _f("(3.7) motor corner power P_C^M", "W")
+    motor_max_torque_nm: float = _f("(3.8) maximum motor torque T_max^M", "N m")
+    wheel_max_torque_nm: float = _f("(3.9) maximum wheel torque T_max^W", "N m")
+    first_gear_ratio: float = _f("(3.10) first gear ratio i_1 (with the final drive)")
+    motor_max_speed_rpm: float = _f("(3.11) maximum motor speed n_max^M", "rpm")
+    pump_displacement_constant_cc: float = _f(
+        "(3.12) pump displacement V_max^P, constant pump", "cm3"
+    )
+    pump_displacement_variable_cc: float = _f(
+        "(3.13) pump displacement V_max^P, variable pump", "cm3"
+    )
+    pump_displacement_two_speed_cc: float = _f(
+        "(3.14) pump displacement V_max^P, variable pump + 2-speed gearbox", "cm3"
+    )
+    motor_min_displacement_cc: float = _f(
+        "(3.15) minimum motor displacement V_min^M (see the module note)", "cm3"
+    )
+
+
+def describe(obj: DesignInput | DesignResult) -> list[str]:
+    """One line per field: its name in words, value and unit (the key in brackets)."""
+    lines = []
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if isinstance(v, bool):
+            text = "yes" if v else "no"
+        elif isinstance(v, float):
+            text = f"{v:.0f}" if abs(v) >= 1000.0 else f"{v:.4g}"  # 75000 W, not 7.5e+04 W
+        else:
+            text = str(v)
+        unit = f.metadata["unit"]
+        lines.append(f"  {f.metadata['what']:<66s} {text}{' ' + unit if unit else ''}  [{f.name}]")
+    return lines
 
 
 def select_units(r_hst: float) -> str:
@@ -152,31 +182,60 @@ def input_from_params(
     )
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="mwm-hst-design", description=__doc__.split("\n")[0])
+def build_parser() -> argparse.ArgumentParser:
+    from mwm_common.cli import ArgumentParser
+
+    ap = ArgumentParser(prog="mwm-hst-design", description=__doc__.split("\n")[0])
     ap.add_argument(
-        "--params", action="append", default=[], help="plant parameter YAML (repeatable)"
+        "--params",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="plant parameter YAML over the built-in defaults (repeatable, applied in order)",
     )
     ap.add_argument("--grade-pct", type=float, default=30.0, help="grade ability demand [%%]")
     ap.add_argument("--vmax-kmh", type=float, default=40.0, help="maximum speed demand [km/h]")
-    ap.add_argument("--adhesion", type=float, default=0.6, help="longitudinal friction mu_L")
-    ap.add_argument("--payload-kg", type=float, default=0.0)
+    ap.add_argument(
+        "--adhesion", type=float, default=0.6, help="longitudinal friction coefficient mu_L [-]"
+    )
+    ap.add_argument(
+        "--payload-kg", type=float, default=0.0, help="payload added to the body mass [kg]"
+    )
     ap.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from mwm_common.errors import UserError, check_number
+
+    a = build_parser().parse_args(argv)
     try:
+        check_number("--grade-pct", a.grade_pct, 0.0, 200.0)
+        check_number("--vmax-kmh", a.vmax_kmh, 1.0, 200.0)
+        check_number("--adhesion", a.adhesion, 0.05, 1.5)
+        check_number("--payload-kg", a.payload_kg, 0.0, 1e5)
         values = load_params(*a.params)
         d = input_from_params(values, a.grade_pct, a.vmax_kmh, a.adhesion, a.payload_kg)
         res = design(d)
-    except (ParameterError, ValueError) as exc:
-        print(f"mwm-hst-design: {exc}", file=sys.stderr)
+    except (ParameterError, ValueError, UserError) as exc:
+        print(f"mwm-hst-design: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     if a.json:
         print(json.dumps({"input": asdict(d), "result": asdict(res)}))
         return 0
-    for k, v in asdict(res).items():
-        print(f"{k:34s} {v:.4g}" if isinstance(v, float) else f"{k:34s} {v}")
+    source = ", ".join(a.params) if a.params else "the built-in plant parameters (plant.yaml)"
+    print(f"HST design calculator, thesis Section 3.5 (eqs. 3.1-3.15), machine data from {source}")
+    print(
+        f"inputs (demands: --grade-pct {a.grade_pct:g} --vmax-kmh {a.vmax_kmh:g} "
+        f"--adhesion {a.adhesion:g} --payload-kg {a.payload_kg:g}; f_r, eta_HST and Z fixed):"
+    )
+    print("\n".join(describe(d)))
+    print("results:")
+    print("\n".join(describe(res)))
     return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    from mwm_common.cli import run_tool
+
+    sys.exit(run_tool("mwm-hst-design", main))
