@@ -96,6 +96,26 @@ def test_every_option_has_help(name: str, monkeypatch: pytest.MonkeyPatch) -> No
     assert options_without_help(parser) == []
 
 
+NODE_SCHEMAS = {  # a node's --help lists the parameters of its schema
+    "plant_node": "mwm_plant.node_params",
+    "controller_node": "mwm_hst_controller.control.params",
+    "can_bridge_node": "mwm_can_bridge.params",
+    "driver_node": "mwm_cycles.driver_params",
+    "recorder_node": "mwm_bringup.recorder_params",
+}
+
+
+def test_every_node_parameter_has_help() -> None:
+    from importlib import import_module
+
+    nodes = {name for cfg in CFGS.values() for name in _group(cfg, "mwm_common.nodes")}
+    assert nodes == set(NODE_SCHEMAS)
+    for node, module in NODE_SCHEMAS.items():
+        schema = import_module(module).SCHEMA
+        assert schema.node_name == node
+        assert [p.key for p in schema.params if not p.doc.strip()] == [], node
+
+
 def _options(parser: argparse.ArgumentParser) -> list[str]:
     out = []
     for action in parser._actions:  # noqa: SLF001

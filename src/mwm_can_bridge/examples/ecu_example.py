@@ -302,14 +302,21 @@ class Ecu:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--interface", default="socketcan")
-    ap.add_argument("--channel", default="vcan0")
-    ap.add_argument("--dbc", required=True)
-    ap.add_argument("--address", type=lambda s: int(s, 0), default=0x27)
+    ap.add_argument("--interface", default="socketcan", help="python-can interface")
+    ap.add_argument("--channel", default="vcan0", help="python-can channel")
+    ap.add_argument("--dbc", required=True, help="the DBC file (dbc/mwm_j1939.dbc)")
+    hex_int = lambda s: int(s, 0)  # noqa: E731 - 0x27 or 39
+    ap.add_argument("--address", type=hex_int, default=0x27, help="source address to claim")
     ap.add_argument("--name", default="0x0000820000034027", help="64-bit NAME")
-    ap.add_argument("--engine-address", type=lambda s: int(s, 0), default=0x00)
-    ap.add_argument("--transmission-address", type=lambda s: int(s, 0), default=0x03)
-    ap.add_argument("--profile", default="forward:4,reverse:4,stop:3")
+    ap.add_argument("--engine-address", type=hex_int, default=0x00, help="the engine's address")
+    ap.add_argument(
+        "--transmission-address", type=hex_int, default=0x03, help="the transmission's address"
+    )
+    ap.add_argument(
+        "--profile",
+        default="forward:4,reverse:4,stop:3",
+        help="phases PHASE:SECONDS (forward, reverse, stop, idle, diag, dm2, dm11)",
+    )
     ap.add_argument("--rpm", type=float, default=1800.0, help="TSC1 requested engine speed")
     ap.add_argument("--edc-ma", type=float, default=750.0, help="EDC current when driving")
     ap.add_argument("--d8-ma", type=float, default=320.0, help="D8 current (320 = max displ.)")
