@@ -391,9 +391,11 @@ def test_analyze_reads_the_mcap_file_itself(
     text.write_text("not a recording\n")
     empty = tmp_path / "empty"
     empty.mkdir()
+    reads = "; mwm-analyze reads a rosbag2 folder (metadata.yaml + .mcap) or an .mcap file"
     for target, problem in (
-        (text, "not an MCAP file"),
-        (empty, "not a rosbag2 folder"),
+        (text, "not an MCAP file (it starts with b'not a re')" + reads),
+        (tmp_path / "nothing", "no such file or folder" + reads),
+        (empty, "not a rosbag2 folder (no metadata.yaml, no .mcap)"),
         (bag, "metadata.yaml names missing files"),  # its MCAP was moved away above
     ):
         assert analyze([str(target), "--no-plots"]) == 2
@@ -427,8 +429,8 @@ def test_parquet_is_written_or_refused_in_one_line(
         return
     err = capsys.readouterr().err.strip().splitlines()
     assert (code_a, code_s) == (2, 2) and len(err) == 2, err
-    for line, who in zip(err, ("mwm-analyze", "mwm-sim run"), strict=True):
-        assert line.startswith(f"{who.split()[0]}: {who} --parquet: parquet needs pyarrow")
+    for line, who in zip(err, ("mwm-analyze", "mwm-sim"), strict=True):
+        assert line.startswith(f"{who}: --parquet: parquet needs pyarrow")
         assert "pip install pyarrow" in line and "CSV" in line
     assert not (bag / "analysis").exists() and not out.exists()  # refused before any work
 

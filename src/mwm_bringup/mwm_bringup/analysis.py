@@ -301,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
     if a.parquet:
-        require_parquet("mwm-analyze --parquet")
+        require_parquet("--parquet")
     bag = Path(a.bag)
     try:
         if a.repair:

@@ -513,12 +513,15 @@ def _load_yaml(path: Path) -> dict[str, Any]:
         raise RecordingError(f"{path}: no rosbag2_bagfile_information ({exc})") from None
 
 
+READS = "mwm-analyze reads a rosbag2 folder (metadata.yaml + .mcap) or an .mcap file"
+
+
 def open_recording(path: str | Path) -> Recording:
     """Read a recording (rosbag2 folder or .mcap file) with what is lost; RecordingError when
     it is no recording at all."""
     path = Path(path)
     if not path.exists():
-        raise RecordingError(f"{path}: no such file or folder")
+        raise RecordingError(f"{path}: no such file or folder; {READS}")
     meta: dict[str, Any] = {}
     if path.is_dir():
         folder = path
@@ -565,7 +568,8 @@ def open_recording(path: str | Path) -> Recording:
         try:
             scan = scan_mcap(data)
         except RecordingError as exc:
-            raise RecordingError(f"{f}: {exc}") from None
+            hint = f"; {READS}" if not path.is_dir() and data[:8] != MAGIC else ""
+            raise RecordingError(f"{f}: {exc}{hint}") from None
         topics = _topic_names(scan, meta)
         for cid, (_topic, sid, _enc, _m) in scan.content.channels.items():
             name = scan.content.schemas.get(sid, ("", ""))[0]

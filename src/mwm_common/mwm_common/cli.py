@@ -104,7 +104,7 @@ def options_without_help(parser: argparse.ArgumentParser) -> list[str]:
 
 def require_parquet(what: str) -> None:
     """UserError unless pandas can write parquet (pyarrow or fastparquet is installed); ``what``
-    names the option that asked for it ('mwm-sim run --parquet')."""
+    names the option that asked for it ('--parquet')."""
     if any(importlib.util.find_spec(m) is not None for m in ("pyarrow", "fastparquet")):
         return
     raise UserError(

@@ -111,9 +111,9 @@ def test_require_parquet_names_the_way_out(monkeypatch: pytest.MonkeyPatch) -> N
 
     monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
     with pytest.raises(UserError) as err:
-        require_parquet("mwm-sim run --parquet")
+        require_parquet("--parquet")
     text = str(err.value)
-    assert text.startswith("mwm-sim run --parquet: parquet needs pyarrow")
+    assert text.startswith("--parquet: parquet needs pyarrow")
     assert "-m pip install pyarrow" in text and "CSV" in text and "\n" not in text
 
 

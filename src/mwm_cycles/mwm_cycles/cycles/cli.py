@@ -172,7 +172,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .metrics import format_summary
 
     if args.parquet:
-        require_parquet("mwm-sim run --parquet")
+        require_parquet("--parquet")
     (scenario,) = _load([args.scenario], args.set or ())
     cfg = _config(args)
     mode = args.drive_mode or scenario.drive_mode
