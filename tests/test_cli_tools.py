@@ -176,10 +176,12 @@ def test_a_reader_that_leaves_ends_a_tool_quietly() -> None:
         ([str(WORKSPACE.executable("mwm_plant", "mwm-hst-design")), "--help"], buffered),
         ([str(WORKSPACE.executable("mwm_bringup", "recorder_node")), "--help"], buffered),
     ]
-    procs = [_start_all([cmd], env)[0] for cmd, env in runs]
-    for p in procs:
+    procs = []
+    for cmd, env in runs:
+        (p,) = _start_all([cmd], env)
         assert p.stdout is not None
-        p.stdout.close()
+        p.stdout.close()  # at once: Python has not even started in the child
+        procs.append(p)
     for (cmd, env), p in zip(runs, procs, strict=True):
         assert p.stderr is not None
         err = p.stderr.read()
