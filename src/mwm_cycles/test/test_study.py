@@ -73,7 +73,10 @@ def test_optimize_small_budget(tmp_path: Path, capsys: pytest.CaptureFixture[str
     """`mwm-sim optimize` (in process) with a budget too small to converge in: the best is
     within the bounds and never worse than the defaults, and the report says that the optimizer
     stopped at its generation limit rather than presenting an optimum."""
-    args = ["optimize", "mode_b", "--param", "optimal.n_ps_rpm=1000:1600", "--budget", "6"]
+    assert cli_main(["optimize", "mode_b", "--budget", "3"]) == 2  # below one population
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["mwm-sim: --budget 3: at least 5 (scipy's smallest population)"]
+    args = ["optimize", "mode_b", "--param", "optimal.n_ps_rpm=1000:1600", "--budget", "10"]
     assert cli_main([*args, "--max-time", "70", "--workers", "2", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out.splitlines()
     d = json.loads((tmp_path / "optimize.json").read_text())
@@ -82,11 +85,12 @@ def test_optimize_small_budget(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert best["completed"] and best["cycle_time_s"] <= 70.0
     # the defaults (n_ps 1100) are in the first population: the best is never worse
     assert best["fuel_l"] <= base["fuel_l"] + 1e-12
-    assert d["evaluations"] >= 4 and math.isfinite(d["fuel_saving_pct"])
-    # a budget of 6 allows 2 generations (study.optimize: maxiter = budget // popsize - 1)
-    assert (d["converged"], d["generations"]) == (False, 2)
+    assert math.isfinite(d["fuel_saving_pct"])
+    # one parameter: scipy's smallest population, 5 members; a budget of 10 runs allows the
+    # first population and 1 generation, 10 runs (an earlier version ran 24 for a budget of 6)
+    assert (d["converged"], d["generations"], d["evaluations"]) == (False, 1, 10)
     assert d["message"] == "Maximum number of iterations has been exceeded."
     assert out[-1] == (
-        "  optimizer: differential evolution, 2 generations: NOT converged (Maximum number of "
+        "  optimizer: differential evolution, 1 generation: NOT converged (Maximum number of "
         "iterations has been exceeded.): the best found, not an optimum; raise --budget"
     )

@@ -373,6 +373,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_optimize(args: argparse.Namespace) -> int:
     from .study import DEFAULT_OPTIMIZE_BOUNDS, optimize, parse_bounds
 
+    if args.budget < 5:
+        raise UserError(f"--budget {args.budget}: at least 5 (scipy's smallest population)")
     (scenario,) = _load([args.scenario], args.set or ())
     bounds = dict(parse_bounds(s) for s in args.param_values) or dict(DEFAULT_OPTIMIZE_BOUNDS)
     args.param_values = []
@@ -423,7 +425,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 def optimizer_status(res: Any) -> str:
     """How the optimizer ended, in its own words: converged, or stopped by the budget (then the
     best point is the best found so far, not an optimum)."""
-    head = f"  optimizer: differential evolution, {res.generations} generations: "
+    gens = f"{res.generations} generation{'' if res.generations == 1 else 's'}"
+    head = f"  optimizer: differential evolution, {gens}: "
     message = " ".join(str(res.message).split())
     if res.converged:
         return head + f"converged ({message})"
@@ -547,7 +550,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="cycle time limit [s] (default: the normal mode's time)",
     )
-    p.add_argument("--budget", type=int, default=60, help="about this many runs (default 60)")
+    p.add_argument(
+        "--budget",
+        type=int,
+        default=60,
+        help="at most this many runs besides the baselines, at least 5 (default 60)",
+    )
     p.add_argument(
         "--seed", type=int, default=1, help="seed of the optimizer's random numbers (default 1)"
     )

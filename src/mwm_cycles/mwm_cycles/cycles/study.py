@@ -350,7 +350,8 @@ def optimize(
 ) -> OptimizeResult:
     """Tune parameters (default: the optimal mode's regulation line) to minimise the fuel of
     ``scenario`` with its cycle time at most ``time_limit_s`` (default: the time of the normal
-    mode with the default machine). ``budget``: about how many runs."""
+    mode with the default machine). ``budget``: how many runs at most, besides the baselines
+    (at least one population: 5 runs or more)."""
     import numpy as np
     from scipy.optimize import differential_evolution
 
@@ -369,8 +370,12 @@ def optimize(
             raise RuntimeError("the normal-mode baseline did not complete: give --max-time")
         ev = _Evaluator(scenario, drive_mode, cfg, keys, limit, ex, progress)
         ndim = len(keys)
-        popsize = max(2, min(8, budget // (3 * ndim) or 2))  # DE population = popsize * ndim
-        maxiter = max(1, budget // (popsize * ndim) - 1)
+        popsize = max(2, min(8, budget // (3 * ndim) or 2))
+        # scipy's population: popsize * ndim members, at least 5; a Sobol start rounds it up to
+        # a power of two, so Sobol only when it is one. Runs = members * (1 + generations).
+        members = max(5, popsize * ndim)
+        sobol = members & (members - 1) == 0
+        maxiter = max(0, budget // members - 1)
         x0 = np.array([parameter_value(k, cfg) for k in keys])
         lo = np.array([bounds[k][0] for k in keys])
         hi = np.array([bounds[k][1] for k in keys])
@@ -381,7 +386,7 @@ def optimize(
             maxiter=maxiter,
             seed=seed,
             polish=False,
-            init="sobol" if popsize * ndim >= 2 else "latinhypercube",
+            init="sobol" if sobol else "latinhypercube",
             x0=np.clip(x0, lo, hi),
             workers=ev.map,
             updating="deferred",
