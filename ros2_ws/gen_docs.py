@@ -1,4 +1,5 @@
-"""Documents generated from the parameter schemas: check them (default) or rewrite them.
+"""Documents generated from the parameter schemas (and the main job's explanation of its
+figures, from offline runs of the shipped Mode B): check them (default) or rewrite them.
 
     python ros2_ws/gen_docs.py           # exit 1 naming each file that drifted from its schema
     python ros2_ws/gen_docs.py --write   # regenerate them
@@ -119,6 +120,12 @@ def _replay_keys() -> str:
     return markdown_keys()
 
 
+def _explain_mode_b() -> str:
+    from mwm_cycles.cycles.explain import shipped_text
+
+    return shipped_text("mode_b")
+
+
 DOCS: list[Doc] = [
     Doc("src/mwm_hst_controller/config/controller.yaml", _controller_yaml),
     Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
@@ -134,6 +141,8 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _replay_keys, "replay keys"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
     Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
+    Doc("README.md", _explain_mode_b, "main job explanation"),
+    Doc("src/mwm_cycles/README.md", _explain_mode_b, "main job explanation"),
 ]
 
 

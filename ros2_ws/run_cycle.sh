@@ -35,17 +35,5 @@ for mode in "${modes[@]}"; do
   summaries+=("$out/driver_summary.json")
 done
 echo "=== summary (scenario driver's view; thesis numbers where the thesis has them)"
-python - "${summaries[@]}" <<'PY'
-import json, sys
-rows = [json.load(open(p)) for p in sys.argv[1:]]
-print(f"{'mode':8s} {'fuel [l]':>10s} {'time [s]':>9s} {'dist [m]':>9s}  thesis fuel / time")
-for r in rows:
-    th = r.get("thesis") or {}
-    ref = f"{th.get('fuel_l', float('nan')):.4f} l / {th.get('cycle_time_s', float('nan')):.1f} s" if th else "-"
-    print(f"{r['drive_mode']:8s} {r['fuel_l']:10.4f} {r['cycle_time_s']:9.2f} {r['distance_m']:9.2f}  {ref}")
-if len(rows) == 2 and rows[0]["fuel_l"] > 0:
-    a, b = rows
-    print(f"{b['drive_mode']} vs {a['drive_mode']}: fuel {100 * (b['fuel_l'] / a['fuel_l'] - 1):+.1f} %, "
-          f"time {100 * (b['cycle_time_s'] / a['cycle_time_s'] - 1):+.1f} %")
-PY
+python -m mwm_cycles.cycles.explain "${summaries[@]}"
 echo "results and plots: $out_root"

@@ -38,7 +38,7 @@ def test_mode_b_live_recorded_equals_offline(
     )
     assert run_graph(cfg, timeout=300, log_dir=tmp_path / "logs", quiet=True) == 0
     cols, counts = load_columns(bag)
-    live = summarize(cols, counts)
+    live = summarize(cols, counts, open_recording(bag))
     # every state message, no gaps: one per 10 ms tick from t = 0 to the end
     t = cols["t"]
     assert t[0] == 0.0 and live["state_gaps"] == 0
@@ -53,10 +53,14 @@ def test_mode_b_live_recorded_equals_offline(
     drv = json.loads(summary_file.read_text())
     assert drv["fuel_l"] == pytest.approx(off["fuel_l"], rel=0.01)
     assert drv["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
-    # the recording's own analysis tells the same (it spans the whole recording: the driver's
-    # final hold at standstill is in it, so allow a few ticks more)
-    assert live["fuel_l"] == pytest.approx(off["fuel_l"], rel=0.01)
-    assert live["cycle_time_s"] == pytest.approx(off["cycle_time_s"], rel=0.01)
+    # the recording's own analysis tells the same, to the digit: it measures the driver's
+    # cycle (named in its diagnostics), not the final hold at standstill after it
+    assert live["cycle"]["source"] == "driver"
+    assert live["cycle"]["recording_end_s"] >= live["cycle"]["end_s"] + 0.5 - 1e-9
+    assert round(live["fuel_l"], 6) == drv["fuel_l"]
+    assert round(live["cycle_time_s"], 3) == drv["cycle_time_s"]
+    assert live["energy_table"] == drv["energy_table"]
+    assert live["fuel_split"] == drv["fuel_split"]
     assert os.path.isdir(bag) and (bag / "metadata.yaml").is_file()
     # a clean lockstep run is healthy: no lost messages, lockstep or watchdog timeouts, gaps
     health = recording_health(open_recording(bag), live["state_gaps"], len(t))

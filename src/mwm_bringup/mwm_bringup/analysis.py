@@ -27,6 +27,13 @@ from pathlib import Path
 from typing import Any
 
 from mwm_common.ros_messages import msg_to_dict
+from mwm_cycles.cycles.metrics import (
+    energy_balance,
+    energy_table,
+    format_energy_table,
+    fuel_split,
+)
+from mwm_plant.machine import no_load_model
 
 from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
 from .bagio import typestore
@@ -193,35 +200,96 @@ def recording_health(
     return health.verdict(stop)
 
 
+def driver_cycle(rec: Recording) -> dict[str, Any] | None:
+    """The cycle as the scenario driver recorded it in its diagnostics (``driver_node``:
+    ``cycle_start_sim_time_s``, ``cycle_end_sim_time_s``, scenario, drive mode): the machine
+    times of the first state and of the state the scenario ended on. None when no driver said
+    (a graph without driver, an ECU run, a run that did not end)."""
+    ts = typestore()
+    found: dict[str, Any] | None = None
+    for topic, _t_ns, raw in rec.messages:
+        if topic.rsplit("/", 1)[-1] != "diagnostics":
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+        except Exception:  # noqa: BLE001 - counted as damage by load_columns
+            continue
+        for st in msg.status:
+            if not st.name.endswith(": scenario driver"):
+                continue
+            v = {kv.key: kv.value for kv in st.values}
+            if v.get("cycle_end_sim_time_s"):
+                found = {
+                    "scenario": v.get("scenario", ""),
+                    "drive_mode": v.get("drive_mode", ""),
+                    "status": v.get("status", ""),
+                    "start_s": float(v["cycle_start_sim_time_s"]),
+                    "end_s": float(v["cycle_end_sim_time_s"]),
+                }
+    return found
+
+
+def _state_at(cols: dict[str, list[Any]], i: int) -> dict[str, Any]:
+    """Row ``i`` of the time series as a state dict with its nested ``energy``."""
+    row = {k: v[i] for k, v in cols.items()}
+    row["energy"] = {k[len("energy_") :]: v for k, v in row.items() if k.startswith("energy_")}
+    return row
+
+
 def summarize(
-    cols: dict[str, list[Any]], counts: dict[str, int], rec: Recording | None = None
+    cols: dict[str, list[Any]],
+    counts: dict[str, int],
+    rec: Recording | None = None,
+    cycle: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
+    """The summary of a recording. The cycle figures (fuel, time, distance, energy, gears,
+    pressures) are those of the driver's cycle (``cycle``, default: :func:`driver_cycle` of
+    ``rec``): from its first state to the state it ended on, as in the driver's summary;
+    without one, of the whole recording (``cycle.source``)."""
     if not cols or not cols.get("t"):
         raise ValueError("the recording has no machine_state messages")
-    t = cols["t"]
-    n = len(t)
+    if cycle is None and rec is not None:
+        cycle = driver_cycle(rec)
+    t_all = cols["t"]
+    n = len(t_all)
+    dts_all = [b - a for a, b in zip(t_all, t_all[1:], strict=False)]
+    tick = sorted(dts_all)[len(dts_all) // 2] if dts_all else 0.0
+    gaps = [(a, b) for a, b in zip(t_all, t_all[1:], strict=False) if tick and b - a > 1.5 * tick]
+    i0, i1 = 0, n - 1
+    if cycle is not None:
+        i0 = next((i for i, x in enumerate(t_all) if x >= cycle["start_s"] - 1e-9), 0)
+        i1 = next((i for i, x in enumerate(t_all) if x >= cycle["end_s"] - 1e-9), n - 1)
+    c = {k: v[i0 : i1 + 1] for k, v in cols.items()}
+    t = c["t"]
     dts = [b - a for a, b in zip(t, t[1:], strict=False)]
-    tick = sorted(dts)[len(dts) // 2] if dts else 0.0
-    gaps = [(a, b) for a, b in zip(t, t[1:], strict=False) if tick and b - a > 1.5 * tick]
-    gears = cols["gear"]
+    gears = c["gear"]
     tig = {"1": 0.0, "2": 0.0, "shifting": 0.0}
     for g, d in zip(gears, dts, strict=False):
         tig["shifting" if g == 0 else str(int(g))] += d
-    energy = {
-        k[len("energy_") :]: (cols[k][-1] - cols[k][0]) / 1e3
-        for k in cols
-        if k.startswith("energy_")
-    }
+    first, last = _state_at(c, 0), _state_at(c, len(t) - 1)
+    energy = {k: (last["energy"][k] - first["energy"][k]) / 1e3 for k in last["energy"]}
+    fuel_l = (c["fuel_used"][-1] - c["fuel_used"][0]) * 1e3
+    split = fuel_split(c, fuel_l, no_load_model())
     return {
-        "fuel_l": (cols["fuel_used"][-1] - cols["fuel_used"][0]) * 1e3,
+        "fuel_l": fuel_l,
         "cycle_time_s": t[-1] - t[0],
-        "distance_m": cols["distance"][-1] - cols["distance"][0],
+        "distance_m": c["distance"][-1] - c["distance"][0],
+        "cycle": {
+            "source": "driver" if cycle is not None else "whole recording",
+            **({k: cycle[k] for k in ("scenario", "drive_mode", "status")} if cycle else {}),
+            "start_s": t[0],
+            "end_s": t[-1],
+            "recording_end_s": t_all[-1],
+        },
         "energy_kj": {k: round(v, 3) for k, v in energy.items()},
+        "energy_table": energy_table(first["energy"], last["energy"]),
+        "energy_balance": energy_balance(first["energy"], last["energy"]),
+        **({"fuel_split": split} if split is not None else {}),
         "time_in_gear_s": {k: round(v, 3) for k, v in tig.items()},
-        "max_pressure_a_bar": max(cols["pressure_a"]) / BAR,
-        "max_pressure_b_bar": max(cols["pressure_b"]) / BAR,
-        "max_speed_m_s": max(abs(v) for v in cols["velocity"]),
-        "max_engine_speed_rpm": max(cols["engine_speed"]) * 30 / math.pi,
+        "max_pressure_a_bar": max(c["pressure_a"]) / BAR,
+        "max_pressure_b_bar": max(c["pressure_b"]) / BAR,
+        "max_speed_m_s": max(abs(v) for v in c["velocity"]),
+        "max_engine_speed_rpm": max(c["engine_speed"]) * 30 / math.pi,
         "engine_stalled": bool(any(cols["engine_stalled"])),
         "state_messages": n,
         "state_tick_s": tick,
@@ -234,7 +302,15 @@ def summarize(
 
 
 def format_summary(s: dict[str, Any]) -> str:
+    cyc = s.get("cycle", {})
+    span = (
+        f"the driver's cycle, t = {cyc['start_s']:.2f}-{cyc['end_s']:.2f} s of a recording to "
+        f"{cyc['recording_end_s']:.2f} s"
+        if cyc.get("source") == "driver"
+        else "the whole recording (no driver's cycle in it)"
+    )
     lines = [
+        f"cycle            {span}" if cyc else "",
         f"fuel used        {s['fuel_l']:.4f} l",
         f"cycle time       {s['cycle_time_s']:.2f} s",
         f"distance         {s['distance_m']:.2f} m",
@@ -260,9 +336,15 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append(f"damaged          lost {info['damage']}")
     if s.get("health"):
         lines.append(f"health           {format_verdict(s['health'])}")
-    lines.append("energy flows [kJ]")
-    lines += [f"  {k:22s} {v:12.2f}" for k, v in s["energy_kj"].items()]
-    return "\n".join(lines)
+    fs = s.get("fuel_split")
+    if fs:
+        lines.append(
+            f"fuel split       engine no-load {fs['engine_no_load_l']:.4f} l, HST drag "
+            f"{fs['hst_drag_l']:.4f} l, work {fs['work_l']:.4f} l"
+        )
+    lines.append("energy [kJ]: where the fuel energy went")
+    lines.append(format_energy_table(s))
+    return "\n".join(x for x in lines if x)
 
 
 def main(argv: list[str] | None = None) -> int:

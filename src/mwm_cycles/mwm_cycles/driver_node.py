@@ -32,10 +32,13 @@ machine_state older than the last one (machine time went backwards: the plant wa
 reset, its new run begins at t = 0, and the cycle so far cannot continue on it), or no new
 machine time for ``stall_timeout_s`` of wall time (the plant is gone).
 
-Diagnostics (``<node>: scenario driver``, every second of wall time): scenario, drive mode,
-status, machine time, states stepped, and per subscribed topic the messages received and lost
-before the callback (publication sequence gaps: a DDS queue overflowed); WARN for a second after
-a loss, ERROR when the run was aborted.
+Diagnostics (``<node>: scenario driver``, every second of wall time, and once more on the state
+the scenario ends on): scenario, drive mode, status, machine time, states stepped, and per
+subscribed topic the messages received and lost before the callback (publication sequence
+gaps: a DDS queue overflowed); WARN for a second after a loss, ERROR when the run was aborted;
+``cycle_start_sim_time_s`` / ``cycle_end_sim_time_s``: the ``sim_time`` of the first state and
+of the state the scenario ended on (empty until then), so that ``mwm-analyze`` measures the
+same cycle as the summary (without the final hold).
 """
 
 from __future__ import annotations
@@ -199,6 +202,7 @@ class DriverNode(Node):
                 self.get_logger().info(
                     f"scenario {self.scenario.name} {self.driver.status} at t = {step.t:.2f} s"
                 )
+                self.publish_diagnostics()  # the cycle's end, for the recording's analysis
             else:
                 self.rec.add(st, step, None)
             self.step = step
@@ -269,6 +273,12 @@ class DriverNode(Node):
             "repeated_states": str(self.repeats),
             **topic_counts({"machine_state": self.gaps}, sep="_"),
             "finished": str(self.finished),
+            # the cycle: from the first state to the one the driver was done on (the final
+            # hold after it is not part of it); machine times exactly (repr of the float)
+            "cycle_start_sim_time_s": repr(float(self.first["sim_time"])) if self.first else "",
+            "cycle_end_sim_time_s": (
+                repr(float(self.end_state["sim_time"])) if self.end_state else ""
+            ),
         }
         publish_diagnostics(self, self.pub_diag, [diag])
 

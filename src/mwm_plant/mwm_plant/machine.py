@@ -23,7 +23,15 @@ fact                              plant key(s)                           used by
 ``edc_rate_limit_per_s``          ``actuators.edc_rate_limit_per_s``     controller (idem)
 ``d8_time_constant_s``            ``actuators.d8_time_constant_s``       controller (idem)
 ``d8_rate_limit_per_s``           ``actuators.d8_rate_limit_per_s``      controller (idem)
+``relief_pressure_bar``           ``hst.relief_pressure_bar``            cycle metrics (the
+                                                                         pressure peak)
+``relief_conductance_lpm_bar``    ``hst.relief_conductance_lpm_bar``     cycle metrics (idem)
+``charge_pressure_bar``           ``hst.charge_pressure_bar``            cycle metrics (idem)
 ================================  =====================================  ======================
+
+:class:`NoLoadModel` (:func:`no_load_model`) gives the torques the engine turns against with no
+load (its friction, the charge pump, the pump's spin loss) and the no-load fuel rates, from the
+plant's own kernel functions: the cycle metrics' fuel split.
 
 The reference torque is the peak of the plant's full-load curve, ``(1 + torque_rise) *
 P_max / n_max`` (``physics/engine.py``), rounded to the 1 N m resolution of SPN 544.
@@ -59,6 +67,9 @@ PLANT_KEYS: dict[str, tuple[str, ...]] = {
     "edc_rate_limit_per_s": ("actuators.edc_rate_limit_per_s",),
     "d8_time_constant_s": ("actuators.d8_time_constant_s",),
     "d8_rate_limit_per_s": ("actuators.d8_rate_limit_per_s",),
+    "relief_pressure_bar": ("hst.relief_pressure_bar",),
+    "relief_conductance_lpm_bar": ("hst.relief_conductance_lpm_bar",),
+    "charge_pressure_bar": ("hst.charge_pressure_bar",),
 }
 """Fact -> the plant keys it is derived from (the first one names it in messages)."""
 
@@ -77,6 +88,9 @@ class MachineFacts:
     edc_rate_limit_per_s: float  # ... and rate limit [full strokes/s]
     d8_time_constant_s: float  # the motor's servo, the same
     d8_rate_limit_per_s: float
+    relief_pressure_bar: float  # the relief valves crack at this difference A - B ...
+    relief_conductance_lpm_bar: float  # ... and pass this flow per bar above it
+    charge_pressure_bar: float  # the low line's pressure (check valves)
 
     @property
     def idle_speed_rad_s(self) -> float:
@@ -115,6 +129,9 @@ def machine_facts(plant_values: Mapping[str, Any] | None = None) -> MachineFacts
         edc_rate_limit_per_s=float(v["actuators.edc_rate_limit_per_s"]),
         d8_time_constant_s=float(v["actuators.d8_time_constant_s"]),
         d8_rate_limit_per_s=float(v["actuators.d8_rate_limit_per_s"]),
+        relief_pressure_bar=float(v["hst.relief_pressure_bar"]),
+        relief_conductance_lpm_bar=float(v["hst.relief_conductance_lpm_bar"]),
+        charge_pressure_bar=float(v["hst.charge_pressure_bar"]),
     )
 
 
@@ -141,3 +158,82 @@ def mismatch(node: str, key: str, value: float, relation: str, fact: str, plant:
 class MachineMismatch(UserError, ValueError):
     """A node's value contradicts the plant's machine description (message: :func:`mismatch`):
     a user error (one line, exit code 2)."""
+
+
+def _py(fn: Any) -> Any:
+    """The plain-Python body of a kernel function (numba's ``py_func``): the same code, no
+    compilation, for a few thousand calls from the analysis."""
+    return getattr(fn, "py_func", fn)
+
+
+@dataclass(frozen=True)
+class NoLoadModel:
+    """What the engine turns against when the machine does no work, at a given speed: the
+    plant's own kernel functions over its packed parameters (``physics/engine.py``,
+    ``physics/hst.py``, ``physics/kernel.py``), nothing written again.
+
+    * engine's own losses: friction while firing (``engine.friction_power_*_pct``) plus the
+      engine brake above the demanded speed;
+    * charge pump: ``hst.charge_pump_cc`` x ``hst.charge_pressure_bar`` /
+      ``hst.charge_pump_efficiency``, at any speed while the engine runs;
+    * pump spin loss: the pump's torque loss at zero pressure difference (its constant and
+      speed-proportional parts, from the rated efficiencies, ``packing.pack``).
+
+    The charge pump and the pump spin loss together are the HST's drag on the engine.
+    """
+
+    p: Any  # the packed parameter vector (numpy)
+
+    def engine_own_nm(self, w: float, w_de: float) -> float:
+        """Friction + engine brake torque [N m] at engine speed ``w``, demand ``w_de`` [rad/s]."""
+        from .physics import engine
+
+        return float(_py(engine.friction_torque)(w, self.p)) + float(
+            _py(engine.engine_brake_torque)(w, w_de, self.p)
+        )
+
+    def charge_pump_nm(self) -> float:
+        from .physics import layout as L
+
+        return float(self.p[L.P_H_DCH] * self.p[L.P_H_PCH] / self.p[L.P_H_ETACH])
+
+    def pump_spin_nm(self, w: float) -> float:
+        """Pump torque loss at zero pressure difference [N m] at shaft speed ``w`` [rad/s]."""
+        from .physics import hst
+        from .physics import layout as L
+
+        p = self.p
+        return float(
+            _py(hst.unit_loss_torque)(w, 0.0, p[L.P_H_CFP], p[L.P_H_CVP], p[L.P_H_T0P], 0.0, p)
+        )
+
+    def hst_drag_nm(self, w: float) -> float:
+        return self.charge_pump_nm() + self.pump_spin_nm(w)
+
+    def fuel_rate_l_h(self, w: float, load_nm: float) -> float:
+        """Steady fuel rate [l/h] at engine speed ``w`` [rad/s] with ``load_nm`` on the shaft
+        (the governor holding the speed: combustion torque = friction + load)."""
+        from .physics import engine
+        from .physics import layout as L
+
+        t_co = float(_py(engine.friction_torque)(w, self.p)) + load_nm
+        mdot = float(_py(engine.fuel_mass_rate)(w, t_co, self.p))
+        return mdot / float(self.p[L.P_E_RHO]) * 1e3 * 3600.0
+
+
+def no_load_model(plant_values: Mapping[str, Any] | None = None) -> NoLoadModel:
+    """The :class:`NoLoadModel` of the machine whose plant parameters are ``plant_values``
+    (default: the packaged ones)."""
+    if plant_values is None:
+        return _default_no_load()
+    from .physics.packing import pack
+
+    return NoLoadModel(pack(dict(plant_values)))
+
+
+@lru_cache(maxsize=1)
+def _default_no_load() -> NoLoadModel:
+    from .physics.packing import pack
+    from .physics.params import load_params
+
+    return NoLoadModel(pack(load_params()))

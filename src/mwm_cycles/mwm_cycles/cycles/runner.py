@@ -320,7 +320,9 @@ def run_scenario(
     assert first is not None and last is not None
     columns = rec.columns
     facts = machine_facts(plant_values)
-    summary = summarize(scenario, driver.status, first, last, columns, driver.stops, facts)
+    summary = summarize(
+        scenario, driver.status, first, last, columns, driver.stops, facts, plant_values
+    )
     wall = time.perf_counter() - t_wall
     summary["wall_time_s"] = wall
     return RunResult(
