@@ -41,6 +41,7 @@ def summary(mode: str, fuel: float, time_s: float, driving: float) -> dict[str, 
 def test_the_numbers_it_prints() -> None:
     n = summary("normal", 0.07, 65.0, 42.0)
     o = summary("optimal", 0.063, 59.0, 36.0)
+    o["fuel_split"] = {"engine_no_load_l": 0.024, "hst_drag_l": 0.008, "work_l": 0.031}
     text = "\n".join(explain([n, o]))
     assert "normal       0.0700     65.00     60.00  0.0350 l / 70.0 s" in text
     # -10 % fuel, 6 s of 65 s = -9.2 % time
@@ -49,6 +50,8 @@ def test_the_numbers_it_prints() -> None:
     # 0.03 / 0.07 = 43 %, 0.01 / 0.07 = 14 %
     assert "0.0300 l  43 %" in text and "0.0100 l  14 %" in text
     assert "no load at 2000 rpm" in text  # at the highest engine speed, to 100 rpm
+    # 0.024 / 0.03 - 1 = -20 %, 0.008 / 0.01 - 1 = -20 %, 0.031 / 0.03 - 1 = +3.3 %
+    assert "by part: engine no-load -20.0 %, HST drag -20.0 %, work +3.3 %" in text
     # the fixed part 23 s in both; the optimal mode's 6 s are 6/42 = -14.3 % of the driving
     assert "approach, dwell and standing: 23.0 s (normal), 23.0 s (optimal)" in text
     assert "its 6.0 s while driving (-14.3 % of the driving time), -9.2 % of the cycle" in text

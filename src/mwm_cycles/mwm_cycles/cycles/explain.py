@@ -115,8 +115,21 @@ def fuel_lines(s: Mapping[str, Any], model: NoLoadModel) -> list[str]:
         lines += [
             f"  the shaft work alone ({s['energy_kj']['engine_work']:.0f} kJ) at the map's best "
             f"{default_facts().bsfc_min_g_kwh:.0f} g/kWh: {s['fuel_at_min_bsfc_l']:.4f} l, about",
-            f"    the thesis' {th['fuel_l']:.4f} l: its figures leave out the no-load fuel",
+            f"    the thesis' {th['fuel_l']:.4f} l: its figures leave little room for no-load fuel",
         ]
+    return lines
+
+
+def saving_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Where the optimal mode saves its fuel: optimal vs normal for each part of the split."""
+    lines: list[str] = []
+    keys = (("engine no-load", "engine_no_load_l"), ("HST drag", "hst_drag_l"), ("work", "work_l"))
+    for n, o in _pairs(rows):
+        fn, fo = n.get("fuel_split"), o.get("fuel_split")
+        if not fn or not fo:
+            continue
+        parts = ", ".join(f"{label} {relative(fo[k], fn[k]):+.1f} %" for label, k in keys)
+        lines.append(f"  optimal vs normal by part: {parts}")
     return lines
 
 
@@ -167,6 +180,7 @@ def explain(rows: Sequence[Mapping[str, Any]], model: NoLoadModel | None = None)
     normal = [r for r in rows if r.get("drive_mode") == "normal"]
     for s in normal[:1] or list(rows[:1]):
         lines += fuel_lines(s, m)
+    lines += saving_lines(rows)
     lines += time_lines(rows)
     return lines
 
