@@ -119,6 +119,12 @@ def _replay_keys() -> str:
     return markdown_keys()
 
 
+def _plot_signals() -> str:
+    from mwm_cycles.cycles.plots import markdown_signals
+
+    return markdown_signals()
+
+
 DOCS: list[Doc] = [
     Doc("src/mwm_hst_controller/config/controller.yaml", _controller_yaml),
     Doc("src/mwm_hst_controller/README.md", _controller_table, "controller_node parameters"),
@@ -132,6 +138,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _scenario_fault_keys, "scenario fault keys"),
     Doc("src/mwm_cycles/README.md", _expect_keys, "expect keys"),
     Doc("src/mwm_cycles/README.md", _replay_keys, "replay keys"),
+    Doc("src/mwm_cycles/README.md", _plot_signals, "plot signals"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
     Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
 ]

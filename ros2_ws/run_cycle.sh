@@ -34,6 +34,7 @@ for mode in "${modes[@]}"; do
     --summary-file "$out/driver_summary.json" --log-dir "$out/logs" --analyze
   summaries+=("$out/driver_summary.json")
 done
+[ ${#modes[@]} -lt 2 ] || mwm-plot overlay "${summaries[@]%/*}" --out "$out_root"  # overlay figure
 echo "=== summary (scenario driver's view; thesis numbers where the thesis has them)"
 python - "${summaries[@]}" <<'PY'
 import json, sys

@@ -167,6 +167,72 @@ def recording_info(rec: Recording) -> dict[str, Any]:
     }
 
 
+def recording_run(rec: Recording) -> dict[str, Any]:
+    """What ran in a recording: the scenario and drive mode its scenario driver reported in
+    its recorded ``diagnostics`` ('' without a driver), and when the recording started
+    (``recorded_utc``, ISO 8601: the writer's wall clock, else the file's time)."""
+    from datetime import UTC, datetime
+
+    from .bagwriter import STARTED_KEY
+
+    ts = typestore()
+    found = {"scenario": "", "drive_mode": ""}
+    for topic, _t, raw in rec.messages:
+        if topic.rsplit("/", 1)[-1] != "diagnostics":
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+        except Exception:  # noqa: BLE001 - counted as damage by load_columns
+            continue
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("scenario") and values.get("drive_mode"):
+                found = {"scenario": values["scenario"], "drive_mode": values["drive_mode"]}
+                break
+        if found["scenario"]:
+            break
+    started = rec.custom.get(STARTED_KEY, "")
+    if not started and rec.files:
+        mtime = min(f.stat().st_mtime for f in rec.files)
+        started = datetime.fromtimestamp(mtime, UTC).isoformat(timespec="seconds")
+    return {**found, "recorded_utc": started}
+
+
+def run_plots(cols: dict[str, list[Any]], run: dict[str, Any], bag: Path, out: Path) -> list[str]:
+    """The figures of a recording (``mwm_cycles.cycles.plots.plot_run``): titled with the
+    scenario, drive mode and date of the run; the scenario's segments marked (the driver's
+    segments, replayed on the recorded states)."""
+    from mwm_cycles.cycles.plots import driver_segments, plot_run
+    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
+
+    cols = plot_columns(cols)
+    scenario = None
+    if run["scenario"]:
+        try:
+            scenario = load_scenario(run["scenario"]).with_drive_mode(run["drive_mode"])
+        except (ScenarioError, OSError, ValueError):  # a scenario file not found here
+            scenario = None
+    if scenario is not None and scenario.segments and cols.get("t"):
+        cols = {**cols, **driver_segments(scenario, cols)}
+    files = plot_run(cols, recording_title(run, scenario, bag), out / "plots",
+                     f"live graph recording {bag}", scenario)  # fmt: skip
+    return [str(p) for p in files]
+
+
+def recording_title(run: dict[str, Any], scenario: Any, bag: Path) -> str:
+    """The figures' title: the scenario's title (else its name), the drive mode and the date
+    of the recording; a recording without scenario driver is named by its folder."""
+    from datetime import datetime
+
+    from mwm_cycles.cycles.plots import run_title
+
+    when = datetime.fromisoformat(run["recorded_utc"]) if run["recorded_utc"] else None
+    if not run["scenario"]:
+        return run_title(f"recording {bag.name} (no scenario driver)", "", when)
+    name = scenario.title if scenario is not None and scenario.title else run["scenario"]
+    return run_title(name, run["drive_mode"], when)
+
+
 def recording_health(
     rec: Recording, state_gaps: int | None = None, states: int = 0
 ) -> dict[str, Any]:
@@ -330,14 +396,12 @@ def _main(argv: list[str] | None = None) -> int:
     import pandas as pd
 
     pd.DataFrame(cols).to_csv(out / "timeseries.csv", index=False)
+    run = recording_run(rec)
+    summary.update(run)  # scenario, drive_mode, recorded_utc
     plots: list[str] = []
     if not a.no_plots:
         try:
-            from mwm_cycles.cycles.plots import plot_run
-
-            plots = [
-                str(p) for p in plot_run(plot_columns(cols), f"recording {bag.name}", out / "plots")
-            ]
+            plots = run_plots(cols, run, bag, out)
         except ImportError:  # pragma: no cover - mwm_cycles is part of the workspace
             pass
     summary["outputs"] = {"timeseries": str(out / "timeseries.csv"), "plots": plots}

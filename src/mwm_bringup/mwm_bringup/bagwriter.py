@@ -28,6 +28,7 @@ import os
 import socket
 import time
 from collections.abc import Callable
+from datetime import UTC, datetime
 from io import StringIO
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,7 @@ from ruamel.yaml import YAML
 PROFILE = "ros2"
 LIBRARY = "mwm-hil recorder (mwm_bringup.bagwriter)"
 ROSBAG2_VERSION = 9  # Jazzy's metadata version
+STARTED_KEY = "mwm_started_utc"  # custom_data key: ISO 8601 wall time the writer started
 STATE_KEY = "mwm_recording"  # custom_data key: open | closed | repaired
 
 
@@ -136,6 +138,9 @@ class BagWriter:
             "mwm_flush_period_s": f"{self.flush_period_s:g}",
             "mwm_writer_pid": str(os.getpid()),  # --repair refuses a recording still written
             "mwm_writer_host": socket.gethostname(),
+            # wall-clock start (the log times are machine time in a lockstep run): the date
+            # in mwm-analyze's figure titles
+            STARTED_KEY: datetime.now(UTC).isoformat(timespec="seconds"),
         }
         self.written: list[int] = []  # messages on disk per channel (closed chunks)
         self._pending: list[int] = []  # messages in the chunk in progress per channel

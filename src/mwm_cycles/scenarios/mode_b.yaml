@@ -14,27 +14,27 @@ surface: field_path_dry
 time_limit_s: 300
 thesis: {table: "6.2", row: mode_b}
 segments:
-  - name: 1 forward to the heap
+  - name: forward to the heap, load
     length_m: 15
     direction: forward
     engine_speed_rpm: 2000
     gear: 1
     stop: true
-    dwell_s: 3          # 2 loading
-  - name: 3 reverse with the load
+    dwell_s: 3          # 2 loading (the thesis' step numbers)
+  - name: reverse with the load
     length_m: 15
     direction: reverse
     engine_speed_rpm: 2000
     gear: 1
     stop: true
-  - name: 4 forward to the unloading point
+  - name: forward to the dump, unload
     length_m: 15
     direction: forward
     engine_speed_rpm: 2000
     gear: 1
     stop: true
     dwell_s: 3          # 5 unloading
-  - name: 6 reverse back to the start
+  - name: reverse back to the start
     length_m: 15
     direction: reverse
     engine_speed_rpm: 2000

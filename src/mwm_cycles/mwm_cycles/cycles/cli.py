@@ -158,10 +158,12 @@ def run_one(
             df.to_parquet(out_dir / "timeseries.parquet", index=False)
             files.append("timeseries.parquet")
         if plots:
-            from .plots import plot_run
+            from .plots import plot_run, run_title
 
-            title = f"{scenario.title or scenario.name} - {res.drive_mode} drive mode"
-            for p in plot_run(res.columns, title, out_dir / "plots"):
+            title = run_title(scenario.title or scenario.name, res.drive_mode)
+            sc = scenario.with_drive_mode(res.drive_mode)
+            sub = f"offline run (mwm-sim run {scenario.name} --drive-mode {res.drive_mode})"
+            for p in plot_run(res.columns, title, out_dir / "plots", sub, sc):
                 files.append(str(p.relative_to(out_dir)))
         res.summary["files"] = files
         res.summary["out_dir"] = str(out_dir)
@@ -245,28 +247,14 @@ def compare_results(
     scenarios: Sequence[Scenario], cfg: Any, workers: int | None = None, cluster: str | None = None
 ) -> list[dict[str, Any]]:
     """Both modes of every scenario (in parallel); one dict per scenario."""
+    from .plots import thesis_entry
     from .study import Job, executor, run_jobs
-    from .thesis import lookup
 
     rcfg = cfg.resolved()
     jobs = [Job(sc, mode, rcfg) for sc in scenarios for mode in ("normal", "optimal")]
     with executor(cluster, workers) as ex:
         rows = run_jobs(ex, jobs)
-    out = []
-    for i, sc in enumerate(scenarios):
-        ref = lookup(sc.thesis)
-        entry: dict[str, Any] = {
-            "scenario": sc.name,
-            "label": ref.label if ref else sc.name,
-            "table": ref.table if ref else None,
-            "normal": rows[2 * i],
-            "optimal": rows[2 * i + 1],
-        }
-        if ref is not None:
-            entry["thesis_normal"] = {"fuel_l": ref.normal.fuel_l, "time_s": ref.normal.time_s}
-            entry["thesis_optimal"] = {"fuel_l": ref.optimal.fuel_l, "time_s": ref.optimal.time_s}
-        out.append(entry)
-    return out
+    return [thesis_entry(sc, rows[2 * i], rows[2 * i + 1]) for i, sc in enumerate(scenarios)]
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -278,11 +266,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     _write_json(out / "compare.json", json_safe(results))
     table = compare_table(results)
     (out / "compare.txt").write_text(table + "\n", encoding="utf-8")
+    from .plots import plot_thesis  # the chart of the same numbers: compare.png/.pdf
+
+    charts = [
+        p.name for p in plot_thesis(results, out / "compare", subtitle="ours: mwm-sim compare")
+    ]
     if args.json:
         print(json.dumps(json_safe(results)))
     else:
         print(table)
-        print(f"\nwrote {out}/compare.txt, compare.json")
+        print(f"\nwrote {out}/compare.txt, compare.json" + "".join(", " + c for c in charts))
     ok = all(r[m]["completed"] for r in results for m in ("normal", "optimal"))
     return 0 if ok else 1
 
