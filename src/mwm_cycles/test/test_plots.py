@@ -220,3 +220,19 @@ def test_mwm_plot_overlay_writes_the_figures(
         f"mwm-plot: {tmp_path}: no timeseries.csv in it, in bag/analysis/ or analysis/ "
         "(run mwm-sim run or mwm-analyze first)\n"
     )
+
+
+def test_readme_figures_exist_and_stay_small() -> None:
+    """The README's figures are committed copies: every one it shows exists, together they
+    stay under 300 kB (src/mwm_cycles/doc/make_figures.sh makes them)."""
+    import re
+
+    here = Path(__file__).resolve().parents[1]
+    readme = (here / "README.md").read_text(encoding="utf-8")
+    shown = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", readme)
+    assert len(shown) == 3
+    sizes = [(here / p).stat().st_size for p in shown]
+    assert sum(sizes) < 300_000, sizes
+    assert sorted(p.name for p in (here / "doc").glob("*.png")) == sorted(
+        Path(p).name for p in shown
+    )
