@@ -162,7 +162,7 @@ def run_one(
 
             title = run_title(scenario.title or scenario.name, res.drive_mode)
             sc = scenario.with_drive_mode(res.drive_mode)
-            sub = f"offline run (mwm-sim run {scenario.name} --drive-mode {res.drive_mode})"
+            sub = f"offline run (mwm-sim run) of the scenario {scenario.name}"
             for p in plot_run(res.columns, title, out_dir / "plots", sub, sc):
                 files.append(str(p.relative_to(out_dir)))
         res.summary["files"] = files

@@ -366,20 +366,22 @@ def _stacked(
     caption: Sequence[str],
     marks: Sequence[tuple[str, float]] = (),
     legend_top: Sequence[_Line] = (),
+    side_legends: bool = True,
 ) -> Figure:
     """Stacked panels sharing x; legends right of each panel; title, subtitle; caption lines
     under the panels; ``marks`` (label, x): vertical lines with their label above the top."""
     plt = _plt()
     lines = _caption(caption)
     n = max(len(axes_spec), 1)
-    top_in = 0.95 + (0.3 if legend_top else 0.0)
+    side_legends = side_legends and not legend_top
+    top_in = (0.95 if subtitle else 0.7) + (0.3 if legend_top else 0.0)
     bottom_in = 0.6 + 0.16 * len(lines)
-    panel_in = PANEL_IN * (1.25 if legend_top else 1.0)  # no legends beside: wider, taller
+    panel_in = PANEL_IN * (1.0 if side_legends else 1.25)  # no legends beside: wider, taller
     height = n * panel_in + top_in + bottom_in
     fig, axes = plt.subplots(n, 1, sharex=True, figsize=(WIDTH_IN, height), squeeze=False)
     fig.subplots_adjust(
         left=LEFT,
-        right=0.975 if legend_top else RIGHT,
+        right=RIGHT if side_legends else 0.975,
         top=1 - top_in / height,
         bottom=bottom_in / height,
         hspace=0.18,
@@ -391,7 +393,7 @@ def _stacked(
         ax.set_ylabel(spec.ylabel, fontsize=FONT)
         ax.grid(True, linewidth=0.3)
         ax.tick_params(labelsize=FONT - 1)
-        if not legend_top:
+        if side_legends:
             ax.legend(
                 fontsize=FONT - 0.5,
                 loc="upper left",
@@ -714,11 +716,8 @@ def plot_sweep(
 ) -> Path:
     """One panel per metric over the swept parameter (mwm-sim sweep); ``path`` is the PNG,
     the PDF is written beside it."""
-    axes = [_Axis(name, [_Line(name, [_f(v) for v in ys], {})]) for name, ys in series.items()]
-    fig = _stacked([_f(v) for v in xs], xlabel, axes, title, "", [])
-    for ax in fig.axes:
-        legend = ax.get_legend()
-        if legend is not None:
-            legend.remove()
+    style = {"marker": "o", "markersize": 3}
+    axes = [_Axis(name, [_Line(name, [_f(v) for v in ys], style)]) for name, ys in series.items()]
+    fig = _stacked([_f(v) for v in xs], xlabel, axes, title, "", [], side_legends=False)
     save(fig, path.with_suffix(""))
     return path.with_suffix(".png")
