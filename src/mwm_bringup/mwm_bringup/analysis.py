@@ -177,7 +177,8 @@ def recording_run(rec: Recording) -> dict[str, Any]:
     from .bagwriter import STARTED_KEY
 
     ts = typestore()
-    found = {"scenario": "", "drive_mode": ""}
+    keys = ("scenario", "drive_mode", "title", "scenario_file", "scenario_set")
+    found = dict.fromkeys(keys, "")
     for topic, _t, raw in rec.messages:
         if topic.rsplit("/", 1)[-1] != "diagnostics":
             continue
@@ -188,7 +189,7 @@ def recording_run(rec: Recording) -> dict[str, Any]:
         for st in msg.status:
             values = {kv.key: kv.value for kv in st.values}
             if values.get("scenario") and values.get("drive_mode"):
-                found = {"scenario": values["scenario"], "drive_mode": values["drive_mode"]}
+                found = {k: values.get(k, "") for k in keys}
                 break
         if found["scenario"]:
             break
@@ -199,20 +200,31 @@ def recording_run(rec: Recording) -> dict[str, Any]:
     return {**found, "recorded_utc": started}
 
 
+def recording_scenario(run: dict[str, Any]) -> Any:
+    """The scenario of a recording (:func:`recording_run`) as its driver ran it (its file, else
+    its name, with its ``scenario_set``), or None when it cannot be loaded here."""
+    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario, parse_set
+
+    if not run.get("scenario"):
+        return None
+    sets = parse_set([s for s in run.get("scenario_set", "").split(",") if s.strip()]) or None
+    file = run.get("scenario_file", "")
+    for source in ([file] if file and Path(file).is_file() else []) + [run["scenario"]]:
+        try:
+            return load_scenario(source, sets).with_drive_mode(run["drive_mode"])
+        except (ScenarioError, OSError, ValueError):  # not found here
+            continue
+    return None
+
+
 def run_plots(cols: dict[str, list[Any]], run: dict[str, Any], bag: Path, out: Path) -> list[str]:
     """The figures of a recording (``mwm_cycles.cycles.plots.plot_run``): titled with the
     scenario, drive mode and date of the run; the scenario's segments marked (the driver's
     segments, replayed on the recorded states)."""
     from mwm_cycles.cycles.plots import driver_segments, plot_run
-    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
 
     cols = plot_columns(cols)
-    scenario = None
-    if run["scenario"]:
-        try:
-            scenario = load_scenario(run["scenario"]).with_drive_mode(run["drive_mode"])
-        except (ScenarioError, OSError, ValueError):  # a scenario file not found here
-            scenario = None
+    scenario = recording_scenario(run)
     if scenario is not None and scenario.segments and cols.get("t"):
         cols = {**cols, **driver_segments(scenario, cols)}
     files = plot_run(cols, recording_title(run, scenario, bag), out / "plots",
@@ -230,7 +242,7 @@ def recording_title(run: dict[str, Any], scenario: Any, bag: Path) -> str:
     when = datetime.fromisoformat(run["recorded_utc"]) if run["recorded_utc"] else None
     if not run["scenario"]:
         return run_title(f"recording {bag.name} (no scenario driver)", "", when)
-    name = scenario.title if scenario is not None and scenario.title else run["scenario"]
+    name = run.get("title") or (scenario.title if scenario is not None else "") or run["scenario"]
     return run_title(name, run["drive_mode"], when)
 
 
@@ -398,7 +410,7 @@ def _main(argv: list[str] | None = None) -> int:
 
     pd.DataFrame(cols).to_csv(out / "timeseries.csv", index=False)
     run = recording_run(rec)
-    summary.update(run)  # scenario, drive_mode, recorded_utc
+    summary.update({k: run[k] for k in ("scenario", "drive_mode", "title", "recorded_utc")})
     plots: list[str] = []
     if not a.no_plots:
         try:

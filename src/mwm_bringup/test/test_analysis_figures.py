@@ -13,7 +13,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.serialization import serialize_message
 
 from mwm_bringup.analysis import main as analyze
-from mwm_bringup.analysis import recording_title
+from mwm_bringup.analysis import recording_scenario, recording_title
 from mwm_bringup.bagio import typestore
 from mwm_bringup.bagwriter import BagWriter
 from mwm_cycles.cycles.scenario import load_scenario
@@ -76,3 +76,23 @@ def test_a_recording_without_driver_is_named_by_its_folder(
     assert (s["scenario"], s["drive_mode"]) == ("", "")
     stamp = datetime.fromisoformat(s["recorded_utc"]).strftime("%Y-%m-%d %H:%M")
     assert recording_title(s, None, bag) == f"recording ecu_run (no scenario driver), {stamp} UTC"
+
+
+def test_the_scenario_is_loaded_as_the_driver_ran_it(tmp_path: Path) -> None:
+    """Its parameters (scenario_set) and its file come with the recorded diagnostics: the
+    segments of the figures are those of the run (1700 1/min, not the file's default 2000)."""
+    run = {"scenario": "mode_a", "drive_mode": "optimal", "scenario_set": "rpm=1700",
+           "scenario_file": "", "title": "Mode A transport uphill/downhill, 1700 rpm (Table 6.1)",
+           "recorded_utc": "2026-12-21T16:40:00+00:00"}  # fmt: skip
+    sc = recording_scenario(run)
+    assert sc.drive_mode == "optimal"
+    assert [s.engine_speed_rpm for s in sc.segments] == [1700.0] * 5
+    assert recording_title(run, sc, tmp_path) == (
+        "Mode A transport uphill/downhill, 1700 rpm (Table 6.1), optimal drive mode, "
+        "2026-12-21 16:40 UTC"
+    )
+    mine = tmp_path / "my_cycle.yaml"  # a scenario file, not a shipped name
+    mine.write_text("name: my_cycle\nsegments:\n  - {name: go, length_m: 4, pedal: 0.5}\n")
+    run = {**run, "scenario": "my_cycle", "scenario_file": str(mine), "scenario_set": ""}
+    assert [s.length_m for s in recording_scenario(run).segments] == [4.0]
+    assert recording_scenario({**run, "scenario_file": str(tmp_path / "gone.yaml")}) is None

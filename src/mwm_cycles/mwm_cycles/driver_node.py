@@ -96,6 +96,7 @@ class DriverNode(Node):
         self.scenario = load_driver_scenario(
             values["scenario"], values["drive_mode"], values["scenario_set"]
         )
+        self.scenario_set = values["scenario_set"]
         self.lockstep = values["lockstep"]
         self.rate_hz = values["rate_hz"]
         self.summary_file = values["summary_file"]
@@ -263,6 +264,10 @@ class DriverNode(Node):
         diag.values = {
             "scenario": self.scenario.name,
             "drive_mode": self.scenario.drive_mode,
+            # what a recording needs to name and redraw the run (mwm-analyze's figures)
+            "title": self.scenario.title,
+            "scenario_file": self.scenario.source,
+            "scenario_set": self.scenario_set,
             "status": self.driver.status,
             "machine_time_s": "" if self.last_key is None else f"{self.last_key * 1e-9:.3f}",
             "states": str(self.states),
