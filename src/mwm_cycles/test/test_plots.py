@@ -236,3 +236,33 @@ def test_readme_figures_exist_and_stay_small() -> None:
     assert sorted(p.name for p in (here / "doc").glob("*.png")) == sorted(
         Path(p).name for p in shown
     )
+
+
+def test_mwm_plot_user_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """One line naming the file or folder and what it lacks, exit 2."""
+    bad = tmp_path / "compare.json"
+    cases = [
+        (["thesis", str(tmp_path / "none.json")],
+         f"{tmp_path / 'none.json'}: no such file (mwm-sim compare writes it)"),
+        (["overlay", str(tmp_path)], "overlay: needs two runs or more (one per drive mode), got 1"),
+        (["thesis", str(bad)], f"{bad}: no row with thesis numbers (Tables 6.1/6.2)"),
+    ]  # fmt: skip
+    bad.write_text(json.dumps([{"scenario": "kick_down", "table": None}]))
+    for argv, line in cases:
+        assert plot_main(argv) == 2
+        assert capsys.readouterr().err == f"mwm-plot: {line}\n"
+
+
+def test_a_recording_without_operator_input_says_so() -> None:
+    c = columns()
+    for key in ("op_accelerator_pedal", "op_joystick", "op_brake_pedal"):
+        c[key] = [math.nan] * len(c["t"])
+    c["active_faults"] = ["" if k < 100 else "edc_a.open" for k in range(len(c["t"]))]
+    fig = plots.run_figure(c, "t", "t")
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels[0] == "engine speed\n[1/min]" and labels[-1] == "faults\nactive"
+    assert legend_texts(fig)[-1] == "edc_a.open (raised: active)"
+    assert (
+        r"Not in the recording: accelerator pedal (lever, normal mode) $\varepsilon_\mathrm{CE}$; "
+        r"joystick (lever, optimal mode) $\eta$; brake pedal $\gamma$." in texts(fig)
+    )

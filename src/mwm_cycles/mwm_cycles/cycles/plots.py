@@ -197,6 +197,7 @@ class _Line:
 class _Axis:
     ylabel: str
     lines: list[_Line]
+    yticks: bool = True  # False: the lines are bars (faults), no scale
 
 
 def _constant(ys: Sequence[float]) -> float | None:
@@ -209,20 +210,20 @@ def _constant(ys: Sequence[float]) -> float | None:
 
 
 def _value_text(sig: Signal, value: float) -> str:
-    if not math.isfinite(value):
-        return f"{sig.words}: {sig.symbol} not recorded"
     unit = "" if sig.unit == "-" else f" {sig.unit}"
     return f"{sig.words}: {sig.symbol} = {value + 0.0:.4g}{unit}"
 
 
 def run_axes(
     c: Mapping[str, Sequence[Any]], panels: Sequence[Panel] = RUN_PANELS
-) -> tuple[list[_Axis], list[str]]:
-    """The axes of a run's figure and the texts of its constant signals: a panel whose
-    signals are all constant is left out; a constant signal beside varying ones is left out
-    of its panel; each is named with its value."""
+) -> tuple[list[_Axis], list[str], list[str]]:
+    """The axes of a run's figure, the texts of its constant signals and the signals the run
+    did not record (all NaN: a recording without operator input): a panel whose signals are
+    all constant is left out; a constant signal beside varying ones is left out of its panel;
+    each is named with its value."""
     axes: list[_Axis] = []
     constants: list[str] = []
+    missing: list[str] = []
     for panel in panels:
         varying: list[_Line] = []
         const: list[str] = []
@@ -234,13 +235,15 @@ def run_axes(
             value = _constant(ys)
             if value is None:
                 varying.append(_Line(sig.label, ys, {}))
+            elif not math.isfinite(value):
+                missing.append(f"{sig.words} {sig.symbol}")
             else:
                 const.append(_value_text(sig, value))
         constants += const
         if varying:
             axes.append(_Axis(panel.ylabel, varying))
     axes += _fault_axes(c)
-    return axes, constants
+    return axes, constants, missing
 
 
 def _fault_axes(c: Mapping[str, Sequence[Any]]) -> list[_Axis]:
@@ -261,7 +264,7 @@ def _fault_axes(c: Mapping[str, Sequence[Any]]) -> list[_Axis]:
             for t in texts
         ]
         lines.append(_Line(f"{key} (raised: active)", active, {}))
-    return [_Axis("faults active\n[-]", lines)]
+    return [_Axis("faults\nactive", lines, yticks=False)]
 
 
 # ---------------------------------------------------------------------------- the segments
@@ -391,6 +394,8 @@ def _stacked(
             xs = x if line.xs is None else line.xs
             ax.plot(xs, line.ys, linewidth=1.0, label=line.label, **line.style)
         ax.set_ylabel(spec.ylabel, fontsize=FONT)
+        if not spec.yticks:
+            ax.set_yticks([])
         ax.grid(True, linewidth=0.3)
         ax.tick_params(labelsize=FONT - 1)
         if side_legends:
@@ -466,13 +471,15 @@ def run_figure(
     scenario: Scenario | None = None,
 ) -> Figure:
     """The figure of one run over ``x`` (``t`` or ``route_s``)."""
-    axes, constants = run_axes(c)
+    axes, constants, missing = run_axes(c)
     starts = segment_starts(c, x)
     segs = scenario.segments if scenario is not None else ()
     marks = [(str(k + 1), xv) for k, xv in starts if k < len(segs) or not segs]
     caption = []
     if constants:
         caption.append("Constant over the run: " + "; ".join(constants) + ".")
+    if missing:
+        caption.append("Not in the recording: " + "; ".join(missing) + ".")
     if scenario is not None and segs:
         caption.append("Segments (dotted lines, numbered at the top):")
         caption += ["  " + segment_sentence(s, s.index + 1, scenario.drive_mode) for s in segs]
