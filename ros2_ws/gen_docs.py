@@ -113,16 +113,16 @@ def _expect_keys() -> str:
     return markdown_keys()
 
 
-def _replay_keys() -> str:
-    from mwm_cycles.cycles.replay import markdown_keys
-
-    return markdown_keys()
-
-
 def _plot_signals() -> str:
     from mwm_cycles.cycles.plots import markdown_signals
 
     return markdown_signals()
+
+
+def _replay_keys() -> str:
+    from mwm_cycles.cycles.replay import markdown_keys
+
+    return markdown_keys()
 
 
 DOCS: list[Doc] = [

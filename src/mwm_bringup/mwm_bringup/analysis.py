@@ -4,10 +4,9 @@ Prints the summary of the working cycle recorded in BAG: fuel used [l], cycle ti
 distance [m], energy flows [kJ], time in each gear [s], maximum loop pressures [bar], and the
 completeness of the recording (state messages, gaps in machine time, messages lost before the
 recorder). Writes summary.json, the time series (timeseries.csv, which pandas reads) and the
-thesis-style figures (plots/time.png/.pdf, plots/path.png/.pdf: pedal/joystick, gear, engine
-speed, displacements, pressures, speed, slips, ...; titled with the scenario, drive mode and date
-the recording carries, :func:`recording_run`) to --out (default: BAG/analysis). ``--json``
-prints the summary as one JSON object.
+thesis-style plots (plots/time.png, plots/path.png: pedal/joystick, gear, engine speed,
+displacements, pressures, speed, slips) to --out (default: BAG/analysis). ``--json`` prints the
+summary as one JSON object.
 
 A damaged recording (a chunk whose CRC fails, overwritten bytes, fewer messages than its summary
 or metadata.yaml list) is refused with one line saying what was lost (time spans, messages per
@@ -404,13 +403,13 @@ def _main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
     bag = rec.path
+    run = recording_run(rec)  # what ran, when: for the summary and the figures' titles
+    summary.update({k: run[k] for k in ("scenario", "drive_mode", "title", "recorded_utc")})
     out = Path(a.out) if a.out else bag / "analysis"
     out.mkdir(parents=True, exist_ok=True)
     import pandas as pd
 
     pd.DataFrame(cols).to_csv(out / "timeseries.csv", index=False)
-    run = recording_run(rec)
-    summary.update({k: run[k] for k in ("scenario", "drive_mode", "title", "recorded_utc")})
     plots: list[str] = []
     if not a.no_plots:
         try:
