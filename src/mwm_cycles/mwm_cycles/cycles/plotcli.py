@@ -1,4 +1,4 @@
-"""``mwm-plot``: figures of finished runs, from their result folders.
+"""mwm-plot: figures of finished runs, from their result folders.
 
     mwm-plot overlay RUN RUN [...] [--out DIR]   # normal against optimal, one scenario
     mwm-plot thesis [COMPARE_JSON] [--out DIR]    # ours against the thesis' Tables 6.1/6.2
