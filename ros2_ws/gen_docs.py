@@ -114,6 +114,12 @@ def _expect_keys() -> str:
     return markdown_keys()
 
 
+def _plot_signals() -> str:
+    from mwm_cycles.cycles.plots import markdown_signals
+
+    return markdown_signals()
+
+
 def _replay_keys() -> str:
     from mwm_cycles.cycles.replay import markdown_keys
 
@@ -139,6 +145,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _scenario_fault_keys, "scenario fault keys"),
     Doc("src/mwm_cycles/README.md", _expect_keys, "expect keys"),
     Doc("src/mwm_cycles/README.md", _replay_keys, "replay keys"),
+    Doc("src/mwm_cycles/README.md", _plot_signals, "plot signals"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
     Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
     Doc("README.md", _explain_mode_b, "main job explanation"),

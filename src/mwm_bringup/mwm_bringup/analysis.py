@@ -176,6 +176,84 @@ def recording_info(rec: Recording) -> dict[str, Any]:
     }
 
 
+def recording_run(rec: Recording) -> dict[str, Any]:
+    """What ran in a recording: the scenario and drive mode its scenario driver reported in
+    its recorded ``diagnostics`` ('' without a driver), and when the recording started
+    (``recorded_utc``, ISO 8601: the writer's wall clock, else the file's time)."""
+    from datetime import UTC, datetime
+
+    from .bagwriter import STARTED_KEY
+
+    ts = typestore()
+    keys = ("scenario", "drive_mode", "title", "scenario_file", "scenario_set")
+    found = dict.fromkeys(keys, "")
+    for topic, _t, raw in rec.messages:
+        if topic.rsplit("/", 1)[-1] != "diagnostics":
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+        except Exception:  # noqa: BLE001 - counted as damage by load_columns
+            continue
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("scenario") and values.get("drive_mode"):
+                found = {k: values.get(k, "") for k in keys}
+                break
+        if found["scenario"]:
+            break
+    started = rec.custom.get(STARTED_KEY, "")
+    if not started and rec.files:
+        mtime = min(f.stat().st_mtime for f in rec.files)
+        started = datetime.fromtimestamp(mtime, UTC).isoformat(timespec="seconds")
+    return {**found, "recorded_utc": started}
+
+
+def recording_scenario(run: dict[str, Any]) -> Any:
+    """The scenario of a recording (:func:`recording_run`) as its driver ran it (its file, else
+    its name, with its ``scenario_set``), or None when it cannot be loaded here."""
+    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario, parse_set
+
+    if not run.get("scenario"):
+        return None
+    sets = parse_set([s for s in run.get("scenario_set", "").split(",") if s.strip()]) or None
+    file = run.get("scenario_file", "")
+    for source in ([file] if file and Path(file).is_file() else []) + [run["scenario"]]:
+        try:
+            return load_scenario(source, sets).with_drive_mode(run["drive_mode"])
+        except (ScenarioError, OSError, ValueError):  # not found here
+            continue
+    return None
+
+
+def run_plots(cols: dict[str, list[Any]], run: dict[str, Any], bag: Path, out: Path) -> list[str]:
+    """The figures of a recording (``mwm_cycles.cycles.plots.plot_run``): titled with the
+    scenario, drive mode and date of the run; the scenario's segments marked (the driver's
+    segments, replayed on the recorded states)."""
+    from mwm_cycles.cycles.plots import driver_segments, plot_run
+
+    cols = plot_columns(cols)
+    scenario = recording_scenario(run)
+    if scenario is not None and scenario.segments and cols.get("t"):
+        cols = {**cols, **driver_segments(scenario, cols)}
+    files = plot_run(cols, recording_title(run, scenario, bag), out / "plots",
+                     f"live graph recording {bag}", scenario)  # fmt: skip
+    return [str(p) for p in files]
+
+
+def recording_title(run: dict[str, Any], scenario: Any, bag: Path) -> str:
+    """The figures' title: the scenario's title (else its name), the drive mode and the date
+    of the recording; a recording without scenario driver is named by its folder."""
+    from datetime import datetime
+
+    from mwm_cycles.cycles.plots import run_title
+
+    when = datetime.fromisoformat(run["recorded_utc"]) if run["recorded_utc"] else None
+    if not run["scenario"]:
+        return run_title(f"recording {bag.name} (no scenario driver)", "", when)
+    name = run.get("title") or (scenario.title if scenario is not None else "") or run["scenario"]
+    return run_title(name, run["drive_mode"], when)
+
+
 def recording_health(
     rec: Recording, state_gaps: int | None = None, states: int = 0
 ) -> dict[str, Any]:
@@ -418,6 +496,8 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
     bag = rec.path
+    run = recording_run(rec)  # what ran, when: for the summary and the figures' titles
+    summary.update({k: run[k] for k in ("scenario", "drive_mode", "title", "recorded_utc")})
     out = Path(a.out) if a.out else bag / "analysis"
     out.mkdir(parents=True, exist_ok=True)
     import pandas as pd
@@ -429,11 +509,7 @@ def main(argv: list[str] | None = None) -> int:
     plots: list[str] = []
     if not a.no_plots:
         try:
-            from mwm_cycles.cycles.plots import plot_run
-
-            plots = [
-                str(p) for p in plot_run(plot_columns(cols), f"recording {bag.name}", out / "plots")
-            ]
+            plots = run_plots(cols, run, bag, out)
         except ImportError:  # pragma: no cover - mwm_cycles is part of the workspace
             pass
     summary["outputs"] = {"timeseries": str(out / "timeseries.csv"), "plots": plots}
