@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
+from mwm_common.cli import ArgumentParser
 from mwm_common.errors import EXIT_USER_ERROR, UserError
 
 from .plots import Run, plot_overlay, plot_thesis, thesis_entry
@@ -127,7 +128,7 @@ def cmd_thesis(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="mwm-plot",
         description=(__doc__ or "").split("\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,
