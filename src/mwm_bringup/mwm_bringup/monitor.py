@@ -2,7 +2,8 @@
 
 A ROS node ``mwm_graph_monitor`` in the graph's namespace, in a context of its own (no signal
 handlers: Ctrl-C stays mwm-graph's), spun in a daemon thread. It only subscribes
-``diagnostics`` (reliable, depth 200); it takes no part in the lockstep.
+``diagnostics`` (reliable, depth 200); it takes no part in the lockstep. It keeps the scenario
+driver's latest values for mwm-graph's progress line (:mod:`.progress`).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import threading
 import time
 
 from .health import Health
+from .progress import DRIVER_STATUS_SUFFIX
 
 
 class GraphMonitor:
@@ -23,6 +25,7 @@ class GraphMonitor:
 
         self.health = health
         self._lock = threading.Lock()
+        self._driver: dict[str, str] | None = None
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(
@@ -47,7 +50,15 @@ class GraphMonitor:
         now = time.monotonic()
         with self._lock:
             for st in msg.status:  # type: ignore[attr-defined]
-                self.health.add(now, st.name, {kv.key: kv.value for kv in st.values})
+                values = {kv.key: kv.value for kv in st.values}
+                self.health.add(now, st.name, values)
+                if st.name.endswith(DRIVER_STATUS_SUFFIX):
+                    self._driver = values
+
+    def driver_values(self) -> dict[str, str] | None:
+        """The scenario driver's latest diagnostic values (None: none received yet)."""
+        with self._lock:
+            return dict(self._driver) if self._driver is not None else None
 
     def verdict(self, end: float | None = None) -> dict[str, object]:
         with self._lock:

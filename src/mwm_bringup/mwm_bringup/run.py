@@ -12,8 +12,9 @@ The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.l
 namespaces of one domain keep their own clocks. With a scenario
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
 (SIGINT, then SIGTERM, then SIGKILL) and, with ``--analyze``, prints the analysis of the
-recording. Without a scenario (``--scenario none``) it runs until the ECU command (``--ecu``)
-exits, Ctrl-C or ``--duration``.
+recording; while it runs, a progress line every 5 s of wall time (machine time, rate, segment,
+route position: :mod:`mwm_bringup.progress`). Without a scenario (``--scenario none``) it runs
+until the ECU command (``--ecu``) exits, Ctrl-C or ``--duration``.
 
 ECU mode (``--controller can``, real time only): the CAN bridge in ECU mode takes the place of
 the controller, the scenario's operator inputs go on the bus as OPI1. The bus is resolved by
@@ -46,6 +47,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
@@ -61,6 +63,7 @@ from .graph import (
 )
 from .health import EXIT_DEGRADED
 from .machine_check import graph_mismatches
+from .progress import PROGRESS_S, ProgressLine
 
 
 def executable(package: str, name: str) -> str:
@@ -200,13 +203,18 @@ def run_graph(
     quiet: bool = False,
     ecu_command: str = "",
     result: RunResult | None = None,
+    progress: Callable[[], Mapping[str, str] | None] | None = None,
 ) -> int:
     """Start the graph; return the scenario driver's (else the ECU's) exit code, 0 when
-    neither; ``result`` gets the end time of the run for the health verdict."""
+    neither; ``result`` gets the end time of the run for the health verdict. ``progress``
+    gives the scenario driver's latest diagnostic values: a progress line from them every
+    :data:`~.progress.PROGRESS_S` of wall time."""
     res = result if result is not None else RunResult()
     specs = graph_nodes(cfg)
     procs: list[Proc] = []
     t0 = time.monotonic()
+    progress_line = ProgressLine()
+    next_progress = t0 + PROGRESS_S
 
     def started(name: str, what: str) -> None:
         if not quiet:
@@ -248,6 +256,9 @@ def run_graph(
         finisher = driver or ecu
         while True:
             time.sleep(0.2)
+            if progress is not None and not quiet and time.monotonic() >= next_progress:
+                next_progress += PROGRESS_S
+                print(progress_line.line(progress(), time.monotonic() - t0), flush=True)
             for p in procs:
                 if p is finisher or p.popen.poll() is None:
                     continue
@@ -432,6 +443,7 @@ def main(argv: list[str] | None = None) -> int:
             log_dir=Path(a.log_dir) if a.log_dir else None,
             ecu_command=a.ecu,
             result=res,
+            progress=monitor.driver_values if monitor is not None else None,
         )
     finally:
         verdict = monitor.verdict(res.end) if monitor is not None else None

@@ -260,11 +260,21 @@ class DriverNode(Node):
             diag.message = (
                 f"messages lost before the callback (overload): machine_state {self.gaps.lost}"
             )
+        n_segments = len(self.scenario.segments)
+        seg = None
+        if self.step is not None and n_segments:
+            seg = self.scenario.segments[min(self.step.segment, n_segments - 1)]
         diag.values = {
             "scenario": self.scenario.name,
             "drive_mode": self.scenario.drive_mode,
             "status": self.driver.status,
             "machine_time_s": "" if self.last_key is None else f"{self.last_key * 1e-9:.3f}",
+            # where the cycle is (mwm-graph's progress line)
+            "segment": "" if self.step is None else str(min(self.step.segment + 1, n_segments)),
+            "segments": str(n_segments),
+            "segment_name": "" if seg is None else seg.name,
+            "phase": "" if self.step is None else self.step.phase,
+            "route_m": "" if self.step is None else f"{self.step.route_s:.1f}",
             "states": str(self.states),
             "repeated_states": str(self.repeats),
             **topic_counts({"machine_state": self.gaps}, sep="_"),
