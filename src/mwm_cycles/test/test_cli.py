@@ -86,9 +86,15 @@ def test_bad_scenario_exits_2_with_the_line(
 
 def test_compare_layout(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert main(["compare", "kick_down", "--out", str(tmp_path), "--workers", "2"]) == 0
-    out = capsys.readouterr().out
+    cap = capsys.readouterr()
+    out = cap.out
     assert "NORMAL DRIVE MODE" in out and "OPTIMAL vs NORMAL DRIVE MODE" in out
     assert (tmp_path / "compare.json").is_file()
+    # progress on stderr: what runs, then one line per finished run with the time so far
+    err = cap.err.splitlines()
+    assert err[0] == "  2 runs (1 scenario x 2 drive modes)"
+    assert [ln.split(" (")[0] for ln in err[1:]] == ["  runs done: 1/2", "  runs done: 2/2"]
+    assert all(ln.endswith(" s)") for ln in err[1:])
     fake = [
         {
             "scenario": f"mode_a_{rpm}",

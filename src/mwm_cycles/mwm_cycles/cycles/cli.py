@@ -21,6 +21,7 @@ import fnmatch
 import json
 import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -242,16 +243,21 @@ def compare_table(results: Sequence[dict[str, Any]]) -> str:
 
 
 def compare_results(
-    scenarios: Sequence[Scenario], cfg: Any, workers: int | None = None, cluster: str | None = None
+    scenarios: Sequence[Scenario],
+    cfg: Any,
+    workers: int | None = None,
+    cluster: str | None = None,
+    progress: Any = None,
 ) -> list[dict[str, Any]]:
-    """Both modes of every scenario (in parallel); one dict per scenario."""
+    """Both modes of every scenario (in parallel); one dict per scenario. ``progress(done,
+    total)`` is called as each run ends."""
     from .study import Job, executor, run_jobs
     from .thesis import lookup
 
     rcfg = cfg.resolved()
     jobs = [Job(sc, mode, rcfg) for sc in scenarios for mode in ("normal", "optimal")]
     with executor(cluster, workers) as ex:
-        rows = run_jobs(ex, jobs)
+        rows = run_jobs(ex, jobs, progress)
     out = []
     for i, sc in enumerate(scenarios):
         ref = lookup(sc.thesis)
@@ -273,7 +279,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     names = args.scenarios or [n for n in shipped_names() if load_scenario(n).thesis]
     scenarios = _load(names, args.set or ())
     cfg = _config(args)
-    results = compare_results(scenarios, cfg, workers=args.workers, cluster=args.cluster)
+    quiet = args.quiet or args.json
+    if not quiet:
+        n = len(scenarios)
+        sys.stderr.write(f"  {2 * n} runs ({n} scenario{'s' if n != 1 else ''} x 2 drive modes)\n")
+    results = compare_results(
+        scenarios,
+        cfg,
+        workers=args.workers,
+        cluster=args.cluster,
+        progress=_study_progress(quiet, timed=True),
+    )
     out = Path(args.out) if args.out else Path("out") / "compare"
     _write_json(out / "compare.json", json_safe(results))
     table = compare_table(results)
@@ -287,12 +303,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
-def _study_progress(quiet: bool) -> Any:
+def _study_progress(quiet: bool, timed: bool = False) -> Any:
+    t0 = time.monotonic()
+
     def show(done: int, total: int) -> None:
         if quiet:
             return
         tail = f"/{total}" if total else ""
-        end = "\r" if sys.stderr.isatty() else "\n"
+        if timed:
+            tail += f" ({time.monotonic() - t0:.0f} s)"
+        end = "\r" if sys.stderr.isatty() and done != total else "\n"
         sys.stderr.write(f"  runs done: {done}{tail}{end}")
         sys.stderr.flush()
 
