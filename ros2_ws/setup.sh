@@ -2,16 +2,19 @@
 # ros2_ws/setup.sh: the one set-up entry point of the mwm-hil workspace.
 #
 #   bash ros2_ws/setup.sh            # set up (or bring up to date) and build
+#   bash ros2_ws/setup.sh --main     # the same without what only the tests need (run_cycle.sh)
 #   source ros2_ws/install/setup.bash
 #
 # Idempotent and fast when nothing changed: every step is skipped when its stamp matches.
+# Python packages: requirements.txt (the main job) and requirements-dev.txt (tests, lint, Dask),
+# installed from their resolved locks requirements*.lock.txt (ros2_ws/requirements_lock.py).
 #
 # Two modes (MWM_ROS=auto|wheels|system, default auto):
 #   wheels  no ROS on the machine: ROS 2 Jazzy comes from the PyPI wheels `ros-jazzy-*` into the
-#           venv ros2_ws/.venv, built from the pinned ros2_ws/requirements.txt.
+#           venv ros2_ws/.venv, built from the pinned locks of requirements*.txt.
 #   system  a stock ROS 2 Jazzy (/opt/ros/jazzy, or ROS_DISTRO=jazzy already sourced): that ROS is
 #           used; the venv (--system-site-packages, on the system python3) holds only the non-ROS
-#           Python packages of requirements.txt.
+#           Python packages of requirements*.txt.
 #
 # The venv prefix carries a local_setup.sh/.bash that exports the workspace environment; it is on
 # AMENT_PREFIX_PATH while colcon builds, so colcon chains it into ros2_ws/install/setup.bash.
@@ -24,9 +27,25 @@ WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$(dirname "$WS")"
 VENV="$WS/.venv"
 REQ="$WS/requirements.txt"
+REQ_DEV="$WS/requirements-dev.txt"
+LOCK="$WS/requirements.lock.txt"
+LOCK_DEV="$WS/requirements-dev.lock.txt"
 PROFILE="$WS/fastdds_profile.xml"
 INSTALL="$WS/install"
 FORCE="${MWM_FORCE:-0}"
+part=dev
+case "${1:-}" in
+"") ;;
+--main) part=main ;;
+-h | --help)
+    sed -n '2,/^set -euo/{/^set -euo/d;s/^# \{0,1\}//;p}' "${BASH_SOURCE[0]}"
+    exit 0
+    ;;
+*)
+    echo "setup.sh: unknown argument '$1' (--main: only what run_cycle.sh needs; --help)" >&2
+    exit 2
+    ;;
+esac
 
 log() { printf '[setup.sh] %s\n' "$*" >&2; }
 die() { log "ERROR: $*"; exit 1; }
@@ -106,6 +125,10 @@ if [ "$FORCE" = 1 ] || ! venv_ok; then
     rm -rf "$VENV"
     if [ "$mode" = system ]; then
         "$PY" -m venv --system-site-packages "$VENV"
+    elif [ "${MWM_INSTALLER:-uv}" = uv ] && "$PY" -m pip --version >/dev/null 2>&1; then
+        # uv installs everything (pip too, at the end of the main part); the interpreter's
+        # own pip puts uv into the venv: seconds faster than ensurepip
+        "$PY" -m venv --without-pip "$VENV"
     else
         "$PY" -m venv "$VENV"
     fi
@@ -114,37 +137,177 @@ fi
 VPY="$VENV/bin/python"
 
 # ---------------------------------------------------------------------------------------------
-# 3. pip install the pinned requirements (skipped when the stamp of requirements.txt matches)
+# 3. pip install (each part skipped when its stamp matches)
+#    main: what run_cycle.sh needs (requirements.txt); dev: what the tests add
+#    (requirements-dev.txt). Wheels mode installs the resolved locks (requirements*.lock.txt,
+#    every distribution pinned) with --no-deps: pip resolves nothing. A lock made from other
+#    inputs or for another Python is not used: pip then resolves the inputs (slower).
 # ---------------------------------------------------------------------------------------------
-req_stamp="$VENV/.mwm-requirements.sha256"
-req_hash="$({ cat "$REQ"; echo "mode=$mode"; } | sha)"
-if [ "$FORCE" = 1 ] || [ ! -f "$req_stamp" ] || [ "$(cat "$req_stamp")" != "$req_hash" ]; then
+inputs_hash="$(cat "$REQ" "$REQ_DEV" | sha)"
+py_xy="$("$VPY" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
+lock_problem() { # lock file -> why it cannot be used ('' when it can)
+    if [ ! -f "$1" ]; then
+        echo "$(basename "$1") is missing"
+        return
+    fi
+    local head4
+    head4="$(sed -n 1,4p "$1")"
+    if ! grep -q -x -F "# inputs-sha256: $inputs_hash" <<<"$head4"; then
+        echo "$(basename "$1") was made from other requirements files"
+    elif ! grep -q -x -F "# python: $py_xy" <<<"$head4"; then
+        echo "$(basename "$1") was resolved for Python $(sed -n 's/^# python: //p' <<<"$head4"), not $py_xy"
+    fi
+}
+
+# install_progress TOTAL LOG: the installer's output (stdin) into LOG; on the console its summary
+# lines (uv), one line per 25 packages fetched (pip) and a line every 10 s while it is silent
+install_progress() {
+    local total="$1" logf="$2" n=0 line phase="resolving" t0 last now
+    t0=$(date +%s)
+    last=$t0
+    while true; do
+        if IFS= read -r -t 2 line; then
+            printf '%s\n' "$line" >>"$logf"
+            case "$line" in
+            Collecting* | Processing* | Requirement\ already*) # pip
+                n=$((n + 1))
+                phase="fetching"
+                if [ $((n % 25)) = 0 ]; then
+                    log "pip: $n${total:+/$total} packages fetched ($(($(date +%s) - t0)) s)"
+                    last=$(date +%s)
+                fi
+                ;;
+            Installing\ collected\ packages:*) # pip
+                phase="installing"
+                log "pip: $n packages fetched; installing them (unpack, byte-compile) ..."
+                last=$(date +%s)
+                ;;
+            Downloading\ *) # uv: the large downloads
+                n=$((n + 1))
+                phase="downloading (and unpacking) ${total:+$total }packages"
+                ;;
+            Resolved\ * | Prepared\ * | Installed\ * | Uninstalled\ * | Bytecode\ compiled\ *) # uv
+                log "uv: $line"
+                case "$line" in
+                Prepared\ *) phase="installing" ;;
+                Installed\ *) phase="byte-compiling (this machine writes no .pyc at run time)" ;;
+                esac
+                last=$(date +%s)
+                ;;
+            ERROR:* | error:*) printf '%s\n' "$line" >&2 ;;
+            esac
+        elif [ $? -gt 128 ]; then
+            now=$(date +%s)
+            if [ $((now - last)) -ge 10 ]; then
+                log "still $phase ($((now - t0)) s)"
+                last=$now
+            fi
+        else
+            break
+        fi
+    done
+}
+
+# the uv the lock pins, in the venv (a Rust installer: parallel downloads and installs, its own
+# wheel cache in ~/.cache/uv); '' when it cannot be had (pip does the work then)
+uv_in_venv() {
+    local pin
+    pin="$(grep -m1 -x -E 'uv==[^ ]+' "$LOCK" 2>/dev/null || true)"
+    [ -n "$pin" ] && [ "${MWM_INSTALLER:-uv}" = uv ] || return 0
+    if [ "$("$VENV/bin/uv" --version 2>/dev/null | cut -d' ' -f2)" != "${pin#uv==}" ]; then
+        log "pip: installing $pin (the installer of the locks)"
+        local pip=("$VPY" -m pip)
+        "$VPY" -m pip --version >/dev/null 2>&1 || pip=("$(base_python)" -m pip --python "$VPY")
+        "${pip[@]}" install --disable-pip-version-check --no-input -q --no-deps "$pin" \
+            >>"$VENV/pip-install.log" 2>&1 || { log "pip could not install $pin: pip installs the locks"; return 0; }
+    fi
+    echo "$VENV/bin/uv"
+}
+base_python() { "$VPY" -c 'import sys; print(sys._base_executable)'; }
+# pip in the venv (made without it for uv): uv installs the interpreter's own pip version
+ensure_pip() {
+    "$VPY" -m pip --version >/dev/null 2>&1 && return 0
+    local v
+    v="$("$(base_python)" -m pip --version 2>/dev/null | cut -d' ' -f2)"
+    if [ -n "${1:-}" ] && [ -n "$v" ] && "$1" pip install -q --python "$VPY" "pip==$v" >>"$VENV/pip-install.log" 2>&1; then
+        return 0
+    fi
+    "$VPY" -m ensurepip -q >>"$VENV/pip-install.log" 2>&1 || die "no pip in $VENV (python -m ensurepip failed)"
+}
+
+# pip_install PART STAMP-KEY LOCK INPUTS... : install one part unless its stamp matches
+pip_install() {
+    local part="$1" key="$2" lock="$3"
+    shift 3
+    local stamp="$VENV/.mwm-pip-$part.sha256" problem req_args=() constraints=() total="" uv=""
+    if [ "$FORCE" != 1 ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$key" ]; then
+        return 0
+    fi
+    local t_pip
     t_pip=$(date +%s)
-    pip_args=(--disable-pip-version-check --no-input --progress-bar off -q)
+    : >"$VENV/pip-install.log"
+    local cmd=("$VPY" -m pip install --disable-pip-version-check --no-input --progress-bar off)
     if [ "$mode" = wheels ]; then
-        req_file="$REQ"
-        constraints=()
+        problem="$(lock_problem "$lock")"
+        if [ -z "$problem" ]; then
+            total="$(grep -c -E '^[A-Za-z0-9]' "$lock")"
+            uv="$(uv_in_venv)"
+            local name=pip
+            if [ -n "$uv" ]; then
+                name=uv
+                cmd=("$uv" pip install --python "$VPY")
+            fi
+            req_args=(--no-deps -r "$lock")
+            log "$name ($part): installing the $total pinned distributions of $(basename "$lock") (nothing to resolve; log: $VENV/pip-install.log)"
+        else
+            for f in "$@"; do req_args+=(-r "$f"); done
+            log "pip ($part): $problem; resolving $(for f in "$@"; do basename "$f"; done | paste -sd' ') instead (slow; python ros2_ws/requirements_lock.py writes a fitting lock)"
+        fi
     else
         # the system ROS brings ROS itself, numpy, PyYAML and setuptools (its C extensions are
         # built against the system numpy: keep that one)
-        req_file="$VENV/requirements-system.txt"
-        grep -v -i -E '^[[:space:]]*(ros-jazzy-|numpy==|pyyaml==|setuptools==)' "$REQ" >"$req_file"
+        local req_file="$VENV/requirements-system-$part.txt"
+        cat "$@" | grep -v -i -E '^[[:space:]]*(ros-jazzy-|numpy==|pyyaml==|setuptools==|uv==)' >"$req_file"
+        req_args=(-r "$req_file")
+        local np_version
         np_version="$("$VPY" -c 'import numpy; print(numpy.__version__)' 2>/dev/null || true)"
-        constraints=()
         if [ -n "$np_version" ]; then
             echo "numpy==$np_version" >"$VENV/constraints-system.txt"
             constraints=(-c "$VENV/constraints-system.txt")
         fi
+        log "pip ($part): installing $(basename "$req_file") (log: $VENV/pip-install.log)"
     fi
-    log "pip install -r $(basename "$req_file") (log: $VENV/pip-install.log) ..."
-    if ! "$VPY" -m pip install "${pip_args[@]}" -r "$req_file" ${constraints[@]+"${constraints[@]}"} \
-        >"$VENV/pip-install.log" 2>&1; then
+    [ -n "$uv" ] || ensure_pip
+    local rc=0
+    "${cmd[@]}" "${req_args[@]}" ${constraints[@]+"${constraints[@]}"} 2>&1 |
+        install_progress "$total" "$VENV/pip-install.log" || rc=$?
+    if [ "$rc" != 0 ]; then
         # without this machine's notes about local index folders that do not exist
-        grep -v -F 'is ignored: it is neither a file nor a directory' "$VENV/pip-install.log" >&2 || true
-        die "pip install failed"
+        grep -v -F 'is ignored: it is neither a file nor a directory' "$VENV/pip-install.log" | tail -30 >&2 || true
+        die "installing the Python packages ($part) failed (full log: $VENV/pip-install.log)"
     fi
-    echo "$req_hash" >"$req_stamp"
-    log "pip install done in $(($(date +%s) - t_pip)) s"
+    [ -z "$uv" ] || ensure_pip "$uv"
+    if [ -n "$uv" ]; then
+        # byte-compile as pip does (this machine exports PYTHONDONTWRITEBYTECODE=1: without .pyc
+        # files every process would compile numpy, numba, rclpy, ... again), on all cores and
+        # without the packages' own test suites and pip (half of the files, never imported)
+        log "byte-compiling the installed Python modules (without the packages' tests) ..."
+        local t_c
+        t_c=$(date +%s)
+        "$VPY" -m compileall -q -j 0 -x '/(tests?|pip)/' "$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
+            >>"$VENV/pip-install.log" 2>&1 || true
+        log "byte-compiled in $(($(date +%s) - t_c)) s"
+    fi
+    echo "$key" >"$stamp"
+    log "Python packages ($part) installed in $(($(date +%s) - t_pip)) s"
+}
+
+key_main="$({ echo "mode=$mode python=$py_xy"; cat "$REQ"; [ "$mode" != wheels ] || cat "$LOCK" 2>/dev/null || true; } | sha)"
+pip_install main "$key_main" "$LOCK" "$REQ"
+req_hash="$key_main"
+if [ "$part" = dev ]; then
+    key_dev="$({ echo "$key_main"; cat "$REQ_DEV"; [ "$mode" != wheels ] || cat "$LOCK_DEV" 2>/dev/null || true; } | sha)"
+    pip_install dev "$key_dev" "$LOCK_DEV" "$REQ" "$REQ_DEV"
 fi
 
 # ---------------------------------------------------------------------------------------------
@@ -290,6 +453,43 @@ build_hash() {
         sha256sum "$WS/setup.sh" "$VENV/local_setup.sh"
     } | sha
 }
+# colcon_progress TOTAL LOG: colcon's output (stdin) into LOG; on the console one line per
+# package finished (with its time) and a line every 10 s while a package builds
+colcon_progress() {
+    local total="$1" logf="$2" line done_n=0 building=() now last t0
+    : >"$logf"
+    t0=$(date +%s)
+    last=$t0
+    while true; do
+        if IFS= read -r -t 2 line; then
+            printf '%s\n' "$line" >>"$logf"
+            case "$line" in
+            "Starting >>> "*)
+                building+=("${line#Starting >>> }")
+                ;;
+            "Finished <<< "*)
+                local pkg="${line#Finished <<< }" b=()
+                pkg="${pkg%% *}"
+                done_n=$((done_n + 1))
+                log "colcon: $done_n/$total built: $pkg in $(sed 's/.*\[\(.*\)\]$/\1/' <<<"$line")"
+                for p in "${building[@]}"; do [ "$p" = "$pkg" ] || b+=("$p"); done
+                building=(${b[@]+"${b[@]}"})
+                last=$(date +%s)
+                ;;
+            "Failed <<< "* | "Aborted <<< "*) printf '%s\n' "$line" >&2 ;;
+            esac
+        elif [ $? -gt 128 ]; then
+            now=$(date +%s)
+            if [ $((now - last)) -ge 10 ] && [ ${#building[@]} -gt 0 ]; then
+                log "colcon: $done_n/$total built; building ${building[*]} ($((now - t0)) s)"
+                last=$now
+            fi
+        else
+            break
+        fi
+    done
+}
+
 build_stamp="$INSTALL/.mwm-build.sha256"
 b_hash="$(build_hash)"
 if [ "$FORCE" = 1 ] || [ ! -f "$INSTALL/setup.bash" ] || [ ! -f "$build_stamp" ] ||
@@ -303,12 +503,21 @@ if [ "$FORCE" = 1 ] || [ ! -f "$INSTALL/setup.bash" ] || [ ! -f "$build_stamp" ]
     # colcon runs on the venv's interpreter (in system mode colcon may come from the system), so
     # the console scripts it installs start the venv's python
     "$VPY" -c 'import colcon_core' 2>/dev/null || die "colcon is not installed (colcon-common-extensions)"
+    n_pkgs="$(find src -name package.xml -not -path '*/test/*' | wc -l)"
+    log "colcon: building the $n_pkgs packages of src/ (mwm_interfaces: the message types for" \
+        "Python, C code; the others: Python) (log: $WS/log/latest_build)"
     log "colcon ${colcon_args[*]}"
+    mkdir -p "$WS/log"
     # byte-compile the installed Python (this machine exports PYTHONDONTWRITEBYTECODE=1)
+    rc=0
     env -u PYTHONDONTWRITEBYTECODE COLCON_LOG_PATH="$WS/log" \
         COLCON_EXTENSION_BLOCKLIST="colcon_core.event_handler.desktop_notification" \
         "$VPY" -c 'import sys; from colcon_core.command import main; sys.exit(main())' \
-        "${colcon_args[@]}" </dev/null
+        "${colcon_args[@]}" </dev/null 2>&1 | colcon_progress "$n_pkgs" "$WS/log/setup-colcon.log" || rc=$?
+    if [ "$rc" != 0 ]; then
+        grep -v -E '^(Starting >>>|Finished <<<)' "$WS/log/setup-colcon.log" | tail -40 >&2 || true
+        die "colcon build failed (full output: $WS/log/setup-colcon.log, logs: $WS/log/latest_build)"
+    fi
     echo "$b_hash" >"$build_stamp"
     log "colcon build done in $(($(date +%s) - t_build)) s"
 else
