@@ -299,9 +299,11 @@ pip_install() {
         log "byte-compiled in $(($(date +%s) - t_c)) s"
     fi
     echo "$key" >"$stamp"
+    [ "$part" != main ] || main_installed=1
     log "Python packages ($part) installed in $(($(date +%s) - t_pip)) s"
 }
 
+main_installed=0
 key_main="$({ echo "mode=$mode python=$py_xy"; cat "$REQ"; [ "$mode" != wheels ] || cat "$LOCK" 2>/dev/null || true; } | sha)"
 pip_install main "$key_main" "$LOCK" "$REQ"
 req_hash="$key_main"
@@ -315,9 +317,13 @@ fi
 #    share/*/cmake/export_*__rosidl_generator_pyExport.cmake hard-code the include paths of the
 #    wheel build machine (/opt/python/cp3xx-cp3xx/...); point them at this venv's Python and numpy.
 # ---------------------------------------------------------------------------------------------
-if [ "$mode" = wheels ] &&
-    grep -l -s -F '/opt/python/' "$VENV"/share/*/cmake/export_*__rosidl_generator_pyExport.cmake >/dev/null; then
-    log "re-pointing /opt/python include paths in the rosidl_generator_py CMake exports"
+#    Each file is rewritten as a new file (a new inode): uv hard-links the installed files to its
+#    wheel cache, so an edit in place would change the cached wheel for every later venv. Run
+#    after every install of the main part (the paths must be this venv's, whatever they were).
+# ---------------------------------------------------------------------------------------------
+if [ "$mode" = wheels ] && { [ "$main_installed" = 1 ] ||
+    grep -l -s -F '/opt/python/' "$VENV"/share/*/cmake/export_*__rosidl_generator_pyExport.cmake >/dev/null; }; then
+    log "pointing the include paths in the rosidl_generator_py CMake exports at this venv"
     "$VPY" - "$VENV" <<'PY'
 import glob
 import os
@@ -337,13 +343,16 @@ fixed = 0
 for path in glob.glob(pattern):
     with open(path, encoding="utf-8") as f:
         text = f.read()
-    new = re.sub(r"/opt/python/[^;\"\s]*?/numpy/(?:_core|core)/include", np_inc, text)
-    new = re.sub(r"/opt/python/cp3\d+-cp3\d+[^;\"\s]*/include/python3\.\d+", py_inc, new)
+    # the wheel build machine's (/opt/python/cp3xx-cp3xx/...) or any other venv's paths
+    new = re.sub(r"(?<=[\";])/[^;\"\s]*?/numpy/(?:_core|core)/include(?=[\";])", np_inc, text)
+    new = re.sub(r"(?<=[\";])/[^;\"\s]*?/include/python3\.\d+(?=[\";])", py_inc, new)
     if "/opt/python/" in new:
         sys.exit(f"unexpected /opt/python path left in {path}")
     if new != text:
-        with open(path, "w", encoding="utf-8") as f:
+        tmp = path + ".mwm-tmp"
+        with open(tmp, "w", encoding="utf-8") as f:
             f.write(new)
+        os.replace(tmp, path)  # a new inode: the hard-linked cache copy stays as it was
         fixed += 1
 print(f"[setup.sh] fixed {fixed} CMake export files (python: {py_inc}, numpy: {np_inc})")
 PY
