@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The main job: set up from nothing (first run ~2 min), then run a working cycle through the
-# live ROS 2 node graph (plant_node, controller_node, driver_node, recorder_node) in the
+# The main job: set up from nothing (under a minute the first time), then run a working cycle
+# through the live ROS 2 node graph (plant_node, controller_node, driver_node, recorder_node) in the
 # deterministic sim-time lockstep, record it as a rosbag2 (MCAP) folder and print the analysis.
 #
 #   bash ros2_ws/run_cycle.sh [SCENARIO] [MODE...]     default: mode_b normal optimal

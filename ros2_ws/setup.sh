@@ -20,7 +20,9 @@
 # AMENT_PREFIX_PATH while colcon builds, so colcon chains it into ros2_ws/install/setup.bash.
 #
 # Other knobs: MWM_PYTHON (interpreter for the venv), MWM_FORCE=1 (redo every step),
-# MWM_COLCON_ARGS (extra arguments appended to `colcon build`, e.g. "--packages-select mwm_plant").
+# MWM_COLCON_ARGS (extra arguments appended to `colcon build`, e.g. "--packages-select mwm_plant"),
+# MWM_CMAKE_ARGS (extra CMake arguments, e.g. "-DMWM_INTERFACES_CPP=ON": the C++ message types
+# too), MWM_INSTALLER=pip (pip instead of uv for the locks).
 set -euo pipefail
 
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -450,6 +452,10 @@ if [ -n "${MWM_COLCON_ARGS:-}" ]; then
 fi
 # last: --cmake-args takes every argument after it
 colcon_args+=(--cmake-args -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF)
+if [ -n "${MWM_CMAKE_ARGS:-}" ]; then
+    # shellcheck disable=SC2206
+    colcon_args+=(${MWM_CMAKE_ARGS})
+fi
 
 build_hash() {
     {
