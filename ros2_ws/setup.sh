@@ -234,7 +234,7 @@ ensure_pip() {
     if [ -n "${1:-}" ] && [ -n "$v" ] && "$1" pip install -q --python "$VPY" "pip==$v" >>"$VENV/pip-install.log" 2>&1; then
         return 0
     fi
-    "$VPY" -m ensurepip -q >>"$VENV/pip-install.log" 2>&1 || die "no pip in $VENV (python -m ensurepip failed)"
+    "$VPY" -m ensurepip >>"$VENV/pip-install.log" 2>&1 || die "no pip in $VENV (python -m ensurepip failed)"
 }
 
 # pip_install PART STAMP-KEY LOCK INPUTS... : install one part unless its stamp matches
