@@ -89,3 +89,18 @@ def test_help_is_the_header_and_exits_0(flag: str) -> None:
     assert res.stderr == ""
     assert "bash ros2_ws/run_cycle.sh [SCENARIO] [MODE...]" in res.stdout
     assert "set -eo" not in res.stdout and "#!" not in res.stdout
+
+
+def test_setup_sh_refuses_an_unknown_argument() -> None:
+    res = subprocess.run(
+        ["bash", str(WORKSPACE.ws / "setup.sh"), "--bogus"],
+        capture_output=True,
+        text=True,
+        timeout=20,
+        check=False,
+    )
+    assert res.returncode == 2
+    assert res.stdout == ""
+    assert res.stderr.splitlines() == [
+        "setup.sh: unknown argument '--bogus' (--main: only what run_cycle.sh needs; --help)"
+    ]
