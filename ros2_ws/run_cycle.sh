@@ -26,13 +26,17 @@ user_error() {
   echo "run_cycle.sh: $*" >&2
   exit 2
 }
+join() { # the arguments as "a, b, c"
+  local IFS=,
+  local s="$*"
+  echo "${s//,/, }"
+}
 shipped_names() {
   local f names=()
   for f in "$shipped"/*.yaml "$shipped"/*.yml; do
     [ -f "$f" ] && names+=("$(basename "${f%.*}")")
   done
-  local IFS=,
-  echo "${names[*]}" | sed 's/,/, /g'
+  join "${names[@]}"
 }
 
 case "${1:-}" in
@@ -54,7 +58,7 @@ seen=" "
 for mode in "${modes[@]}"; do
   case " ${drive_modes[*]} " in
   *" $mode "*) ;;
-  *) user_error "no drive mode '$mode' (MODE is one of: $(IFS=,; echo "${drive_modes[*]}" | sed "s/,/, /g"))" ;;
+  *) user_error "no drive mode '$mode' (MODE is one of: $(join "${drive_modes[@]}"))" ;;
   esac
   case "$seen" in *" $mode "*) user_error "drive mode '$mode' given twice" ;; esac
   seen="$seen$mode "
