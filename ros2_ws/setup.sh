@@ -257,7 +257,9 @@ pip_install() {
             local name=pip
             if [ -n "$uv" ]; then
                 name=uv
-                cmd=("$uv" pip install --python "$VPY")
+                # copies, not hard links to uv's cache: a venv shares no file with the cache
+                # or another venv (2 s more)
+                cmd=("$uv" pip install --python "$VPY" --link-mode copy)
             fi
             req_args=(--no-deps -r "$lock")
             log "$name ($part): installing the $total pinned distributions of $(basename "$lock") (nothing to resolve; log: $VENV/pip-install.log)"
@@ -319,9 +321,10 @@ fi
 #    share/*/cmake/export_*__rosidl_generator_pyExport.cmake hard-code the include paths of the
 #    wheel build machine (/opt/python/cp3xx-cp3xx/...); point them at this venv's Python and numpy.
 # ---------------------------------------------------------------------------------------------
-#    Each file is rewritten as a new file (a new inode): uv hard-links the installed files to its
-#    wheel cache, so an edit in place would change the cached wheel for every later venv. Run
-#    after every install of the main part (the paths must be this venv's, whatever they were).
+#    Each file is rewritten as a new file (a new inode): were it a hard link to uv's wheel cache
+#    (uv's default; setup.sh makes uv copy), an edit in place would change the cached wheel for
+#    every later venv. Run after every install of the main part (the paths must be this venv's,
+#    whatever they were).
 # ---------------------------------------------------------------------------------------------
 if [ "$mode" = wheels ] && { [ "$main_installed" = 1 ] ||
     grep -l -s -F '/opt/python/' "$VENV"/share/*/cmake/export_*__rosidl_generator_pyExport.cmake >/dev/null; }; then
