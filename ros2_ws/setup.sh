@@ -139,11 +139,12 @@ fi
 VPY="$VENV/bin/python"
 
 # ---------------------------------------------------------------------------------------------
-# 3. pip install (each part skipped when its stamp matches)
+# 3. Python packages (each part skipped when its stamp matches)
 #    main: what run_cycle.sh needs (requirements.txt); dev: what the tests add
 #    (requirements-dev.txt). Wheels mode installs the resolved locks (requirements*.lock.txt,
-#    every distribution pinned) with --no-deps: pip resolves nothing. A lock made from other
-#    inputs or for another Python is not used: pip then resolves the inputs (slower).
+#    every distribution pinned) with --no-deps through uv: nothing is resolved. A lock made from
+#    other inputs or for another Python is not used: pip then resolves the inputs (minutes).
+#    System mode: pip, on the requirements files without what the system ROS provides.
 # ---------------------------------------------------------------------------------------------
 inputs_hash="$(cat "$REQ" "$REQ_DEV" | sha)"
 py_xy="$("$VPY" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
@@ -192,7 +193,7 @@ install_progress() {
                 log "uv: $line"
                 case "$line" in
                 Prepared\ *) phase="installing" ;;
-                Installed\ *) phase="byte-compiling (this machine writes no .pyc at run time)" ;;
+                Installed\ *) phase="finishing" ;;
                 esac
                 last=$(date +%s)
                 ;;
