@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -176,6 +177,23 @@ def recording_info(rec: Recording) -> dict[str, Any]:
     }
 
 
+def driver_statuses(rec: Recording) -> Iterator[dict[str, str]]:
+    """The values of every status the scenario driver (``driver_node``: its status name ends in
+    ': scenario driver') recorded in ``diagnostics``, in recording order; a message that does
+    not deserialize is skipped (load_columns counts it as damage)."""
+    ts = typestore()
+    for topic, _t_ns, raw in rec.messages:
+        if topic.rsplit("/", 1)[-1] != "diagnostics":
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, rec.types[topic])
+        except Exception:  # noqa: BLE001 - counted as damage by load_columns
+            continue
+        for st in msg.status:
+            if st.name.endswith(": scenario driver"):
+                yield {kv.key: kv.value for kv in st.values}
+
+
 def recording_run(rec: Recording) -> dict[str, Any]:
     """What ran in a recording: the scenario and drive mode its scenario driver reported in
     its recorded ``diagnostics`` ('' without a driver), and when the recording started
@@ -184,22 +202,11 @@ def recording_run(rec: Recording) -> dict[str, Any]:
 
     from .bagwriter import STARTED_KEY
 
-    ts = typestore()
     keys = ("scenario", "drive_mode", "title", "scenario_file", "scenario_set")
     found = dict.fromkeys(keys, "")
-    for topic, _t, raw in rec.messages:
-        if topic.rsplit("/", 1)[-1] != "diagnostics":
-            continue
-        try:
-            msg = ts.deserialize_cdr(raw, rec.types[topic])
-        except Exception:  # noqa: BLE001 - counted as damage by load_columns
-            continue
-        for st in msg.status:
-            values = {kv.key: kv.value for kv in st.values}
-            if values.get("scenario") and values.get("drive_mode"):
-                found = {k: values.get(k, "") for k in keys}
-                break
-        if found["scenario"]:
+    for values in driver_statuses(rec):
+        if values.get("scenario") and values.get("drive_mode"):
+            found = {k: values.get(k, "") for k in keys}
             break
     started = rec.custom.get(STARTED_KEY, "")
     if not started and rec.files:
@@ -285,27 +292,16 @@ def driver_cycle(rec: Recording) -> dict[str, Any] | None:
     ``cycle_start_sim_time_s``, ``cycle_end_sim_time_s``, scenario, drive mode): the machine
     times of the first state and of the state the scenario ended on. None when no driver said
     (a graph without driver, an ECU run, a run that did not end)."""
-    ts = typestore()
     found: dict[str, Any] | None = None
-    for topic, _t_ns, raw in rec.messages:
-        if topic.rsplit("/", 1)[-1] != "diagnostics":
-            continue
-        try:
-            msg = ts.deserialize_cdr(raw, rec.types[topic])
-        except Exception:  # noqa: BLE001 - counted as damage by load_columns
-            continue
-        for st in msg.status:
-            if not st.name.endswith(": scenario driver"):
-                continue
-            v = {kv.key: kv.value for kv in st.values}
-            if v.get("cycle_end_sim_time_s"):
-                found = {
-                    "scenario": v.get("scenario", ""),
-                    "drive_mode": v.get("drive_mode", ""),
-                    "status": v.get("status", ""),
-                    "start_s": float(v["cycle_start_sim_time_s"]),
-                    "end_s": float(v["cycle_end_sim_time_s"]),
-                }
+    for v in driver_statuses(rec):
+        if v.get("cycle_end_sim_time_s"):
+            found = {
+                "scenario": v.get("scenario", ""),
+                "drive_mode": v.get("drive_mode", ""),
+                "status": v.get("status", ""),
+                "start_s": float(v["cycle_start_sim_time_s"]),
+                "end_s": float(v["cycle_end_sim_time_s"]),
+            }
     return found
 
 
