@@ -232,7 +232,7 @@ ensure_pip() {
     "$VPY" -m pip --version >/dev/null 2>&1 && return 0
     local v
     v="$("$(base_python)" -m pip --version 2>/dev/null | cut -d' ' -f2)"
-    if [ -n "${1:-}" ] && [ -n "$v" ] && "$1" pip install -q --python "$VPY" "pip==$v" >>"$VENV/pip-install.log" 2>&1; then
+    if [ -n "${1:-}" ] && [ -n "$v" ] && "$1" pip install -q --system-certs --python "$VPY" "pip==$v" >>"$VENV/pip-install.log" 2>&1; then
         return 0
     fi
     "$VPY" -m ensurepip >>"$VENV/pip-install.log" 2>&1 || die "no pip in $VENV (python -m ensurepip failed)"
@@ -260,7 +260,9 @@ pip_install() {
                 name=uv
                 # copies, not hard links to uv's cache: a venv shares no file with the cache
                 # or another venv (2 s more)
-                cmd=("$uv" pip install --python "$VPY" --link-mode copy)
+                # the platform's certificates (as pip trusts them here: a TLS-inspecting proxy's
+                # CA is in the system store, not in uv's built-in roots)
+                cmd=("$uv" pip install --python "$VPY" --link-mode copy --system-certs)
             fi
             req_args=(--no-deps -r "$lock")
             log "$name ($part): installing the $total pinned distributions of $(basename "$lock") (nothing to resolve; log: $VENV/pip-install.log)"
@@ -286,6 +288,16 @@ pip_install() {
     local rc=0
     "${cmd[@]}" "${req_args[@]}" ${constraints[@]+"${constraints[@]}"} 2>&1 |
         install_progress "$total" "$VENV/pip-install.log" || rc=$?
+    if [ "$rc" != 0 ] && [ -n "$uv" ]; then
+        # uv could not (its network settings are not pip's: index, proxy, certificates): pip
+        # installs the same lock, slower
+        log "uv failed: $(grep -m1 -E '^error' "$VENV/pip-install.log" || tail -1 "$VENV/pip-install.log"); pip installs the lock instead"
+        uv=""
+        ensure_pip
+        cmd=("$VPY" -m pip install --disable-pip-version-check --no-input --progress-bar off)
+        rc=0
+        "${cmd[@]}" "${req_args[@]}" 2>&1 | install_progress "$total" "$VENV/pip-install.log" || rc=$?
+    fi
     if [ "$rc" != 0 ]; then
         # without this machine's notes about local index folders that do not exist
         grep -v -F 'is ignored: it is neither a file nor a directory' "$VENV/pip-install.log" | tail -30 >&2 || true
