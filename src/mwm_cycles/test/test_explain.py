@@ -73,3 +73,16 @@ def test_errors_are_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert main([str(bad)]) == 2
     assert "bad.json: not a run summary" in capsys.readouterr().err
     assert main([]) == 2
+
+
+def test_the_work_line_says_how_the_work_compares() -> None:
+    """Mode B: the work alone is about the thesis' fuel (0.04 / 0.035 = 1.14); Mode A-like: twice
+    it (0.07 / 0.035), which is not 'about', and one mark is one mark."""
+    s = summary("normal", 0.07, 65.0, 42.0)
+    assert "about the thesis' 0.0350 l (1.14 x): its figures leave" in "\n".join(explain([s]))
+    s["fuel_at_min_bsfc_l"] = 0.07
+    s["time_split"]["marks"] = 1
+    text = "\n".join(explain([s]))
+    assert "about the thesis'" not in text
+    assert "2.00 x the thesis' 0.0350 l: our cycle asks more work" in text
+    assert "final approach to the 1 mark 14.0 s" in text

@@ -167,6 +167,8 @@ def test_thesis_chart_bars_are_the_tables_numbers() -> None:
     got = [round(c[0].get_height(), 1) for c in rel.containers]
     assert got == [-10.0, -22.5, -5.0, -11.4]
     assert [t.get_text() for t in fuel.get_xticklabels()] == ["Mode B"]
+    caption = " ".join(t.get_text() for t in fig.texts)
+    assert "Thesis: Table 6.2 (Mode B)." in caption and "6.1" not in caption  # only what it shows
 
 
 def test_segment_sentences() -> None:

@@ -92,6 +92,9 @@ def no_load_lines(model: NoLoadModel, rpm: float = DEMAND_RPM) -> list[str]:
     ]
 
 
+WORK_ABOUT = (0.8, 1.25)  # the work-only fuel is "about" the thesis' fuel within these ratios
+
+
 def fuel_lines(s: Mapping[str, Any], model: NoLoadModel) -> list[str]:
     """Where the fuel of one run went, against the thesis' figure."""
     fs = s.get("fuel_split")
@@ -112,11 +115,27 @@ def fuel_lines(s: Mapping[str, Any], model: NoLoadModel) -> list[str]:
     rpm = s.get("max_engine_speed_rpm")  # quoted at it, to 100 rpm
     lines += no_load_lines(model, round(float(rpm), -2) if rpm else DEMAND_RPM)
     if th and "fuel_at_min_bsfc_l" in s:
-        lines += [
+        work_l, th_l = float(s["fuel_at_min_bsfc_l"]), float(th["fuel_l"])
+        lines.append(
             f"  the shaft work alone ({s['energy_kj']['engine_work']:.0f} kJ) at the map's best "
-            f"{default_facts().bsfc_min_g_kwh:.0f} g/kWh: {s['fuel_at_min_bsfc_l']:.4f} l, about",
-            f"    the thesis' {th['fuel_l']:.4f} l: its figures leave little room for no-load fuel",
-        ]
+            f"{default_facts().bsfc_min_g_kwh:.0f} g/kWh: {work_l:.4f} l,"
+        )
+        ratio = work_l / th_l
+        if ratio > WORK_ABOUT[1]:
+            lines.append(
+                f"    {ratio:.2f} x the thesis' {th_l:.4f} l: our cycle asks more work than the "
+                "thesis' fuel can pay for"
+            )
+        elif ratio < WORK_ABOUT[0]:
+            lines.append(
+                f"    {ratio:.2f} x the thesis' {th_l:.4f} l: the thesis' fuel has room for "
+                "no-load fuel"
+            )
+        else:
+            lines.append(
+                f"    about the thesis' {th_l:.4f} l ({ratio:.2f} x): its figures leave little "
+                "room for no-load fuel"
+            )
     return lines
 
 
@@ -153,7 +172,8 @@ def time_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
             )
         lines += [
             head + ":",
-            f"  driving {ts['driving_s']:.1f} s, final approach to the {ts['marks']} marks "
+            f"  driving {ts['driving_s']:.1f} s, final approach to the "
+            f"{ts['marks']} mark{'' if int(ts['marks']) == 1 else 's'} "
             f"{ts['final_approach_s']:.1f} s (the last {ts['approach_distance_m']:g} m at "
             f"{ts['approach_speed_m_s']:g} m/s,",
             f"  then the stop), dwell {ts['dwell_s']:.1f} s, standing {ts['standstill_s']:.1f} s",

@@ -690,9 +690,14 @@ def thesis_figure(entries: Sequence[Mapping[str, Any]], title: str, subtitle: st
     h = fig.get_figheight()
     fig.suptitle(title, fontsize=FONT + 3, x=LEFT, ha="left", y=1 - 0.2 / h)
     fig.text(LEFT, 1 - 0.5 / h, subtitle, fontsize=FONT, ha="left", va="center", color="0.25")
+    tables = {
+        "6.1": "Table 6.1 (Mode A, per demanded engine speed)",
+        "6.2": "Table 6.2 (Mode B)",
+    }
+    shown = [tables[t] for t in tables if any(str(e["table"]) == t for e in rows)]
     note = (
         "Optimal vs normal = 100 (optimal - normal) / normal, as the tables' last block. "
-        "Thesis: Tables 6.1 (Mode A, per demanded engine speed) and 6.2 (Mode B)."
+        f"Thesis: {' and '.join(shown)}."
         + (" Runs that did not complete: " + ", ".join(failed) + "." if failed else "")
     )
     for i, line in enumerate(_caption([note])):
