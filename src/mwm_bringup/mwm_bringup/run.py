@@ -302,6 +302,8 @@ def run_graph(
         driver = next((p for p in procs if p.name == "driver_node"), None)
         ecu = next((p for p in procs if p.name == ECU_NAME), None)
         finisher = driver or ecu
+        if driver is None:
+            progress = None  # the progress comes from the driver: none without one
         while True:
             time.sleep(0.2)
             if progress is not None and not quiet and time.monotonic() >= next_progress:
