@@ -89,6 +89,8 @@ def test_good_scenario_parses_with_defaults() -> None:
     [
         (GOOD.replace("stop: true", "stopp: true"), 5, ["unknown key 'stopp'", "segment 1"]),
         (GOOD.replace("length_m: 10", "length_m: -3"), 3, ["'length_m' = -3", "out of range"]),
+        # a length is > 0: the bound says so (it said "in [0.0, 100000.0]" of 0)
+        (GOOD.replace("length_m: 10", "length_m: 0"), 3, ["'length_m' = 0", "in (0, 100000]"]),
         (GOOD.replace("length_m: 10", "length_m: ten"), 3, ["'length_m' must be a number"]),
         (GOOD.replace("engine_speed_rpm: 1500", "engine_speed_rpm: 9000"), 4, ["engine_speed_rpm"]),
         (

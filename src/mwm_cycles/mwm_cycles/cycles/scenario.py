@@ -366,7 +366,10 @@ class _Ctx:
         if not math.isfinite(x):
             raise self.fail(d, key, f"'{key}' must be finite, got {v!r}")
         if x < lo or x > hi or (lo_open and x <= lo):
-            bound = f"> {lo}" if lo_open and hi == math.inf else f"in [{lo}, {hi}]"
+            if lo_open:
+                bound = f"> {lo:g}" if hi == math.inf else f"in ({lo:g}, {hi:g}]"
+            else:
+                bound = f"in [{lo:g}, {hi:g}]"
             raise self.fail(d, key, f"'{key}' = {x:g} out of range (must be {bound})")
         return x
 
