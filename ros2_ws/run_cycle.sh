@@ -8,8 +8,9 @@
 # SCENARIO is a shipped scenario name (mwm-sim list) or a scenario file; MODE is normal or
 # optimal (each runs the cycle once). Results go to out/live/<scenario>-<mode>/: bag/,
 # bag/analysis/{summary.json,timeseries.csv,plots/*.png}, driver_summary.json, logs/.
-# The arguments are checked before anything is set up or created: a wrong one is one line
-# naming it and what is allowed, exit code 2. A node that fails fails the run (mwm-graph prints
+# The arguments are checked before anything is set up or created (a scenario file's contents
+# right after the set-up, before any run): a wrong one is one line naming it and what is
+# allowed, exit code 2. A node that fails fails the run (mwm-graph prints
 # its last output lines), and so does this script, with that node's exit code.
 set -eo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -70,6 +71,14 @@ set +u
 # shellcheck disable=SC1091
 source "$here/install/setup.bash"
 set -u
+# a scenario file's contents, now that the packages are installed: before any run or folder
+problem="$(python -c 'import sys
+from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
+try:
+    load_scenario(sys.argv[1])
+except (ScenarioError, OSError, ValueError) as exc:
+    print(" ".join(str(exc).split()))' "$scenario")"
+[ -z "$problem" ] || user_error "$problem"
 # a domain of its own unless the caller chose one; DDS stays on this machine (setup.bash)
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 60 + RANDOM % 40 ))}"
 out_root="$repo/out/live"

@@ -104,3 +104,18 @@ def test_setup_sh_refuses_an_unknown_argument() -> None:
     assert res.stderr.splitlines() == [
         "setup.sh: unknown argument '--bogus' (--main: only what run_cycle.sh needs; --help)"
     ]
+
+
+def test_a_bad_scenario_file_is_refused_before_any_run(tmp_path: Path) -> None:
+    """A scenario file that exists but does not load: after the set-up (its contents need the
+    packages), before any run header or result folder; the error names file, line and key."""
+    bad = tmp_path / "bad_len.yaml"
+    bad.write_text("name: bad\nsegments:\n  - length_m: -3\n    engine_speed_rpm: 2000\n")
+    res = run_cycle(str(bad))
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "===" not in res.stdout  # no run started
+    errors = [ln for ln in res.stderr.splitlines() if not ln.startswith("[setup.sh]")]
+    assert errors == [
+        f"run_cycle.sh: {bad}:3: 'length_m' = -3 out of range (must be in (0, 100000])"
+    ], res.stderr
+    assert not (OUT / "bad_len-normal").exists()
