@@ -27,10 +27,12 @@ def run_plant(
 
 
 def error_line(out: subprocess.CompletedProcess[str]) -> str:
+    """The one line of a refused start: every parameter is checked before the node logs
+    anything (no INFO parameter lines, no "ready", no warning), so it is the only output."""
     assert out.returncode == 2, out.stdout + out.stderr
-    assert "Traceback" not in out.stderr and "Traceback" not in out.stdout
-    lines = [ln for ln in out.stderr.splitlines() if ln.startswith("plant_node: ")]
-    assert len(lines) == 1, out.stderr
+    assert out.stdout == "", out.stdout
+    lines = out.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("plant_node: "), out.stderr
     return lines[0]
 
 
@@ -49,6 +51,11 @@ def error_line(out: subprocess.CompletedProcess[str]) -> str:
         ("rate_hz:=fast", "plant_node: rate_hz: must be a number in [1, 1000], got 'fast'"),
         ("lockstp:=true", "plant_node: unknown parameter 'lockstp' (did you mean 'lockstep'?)"),
         (
+            "enginee.max_power_kw:=80.0",  # a physics key misspelt: issue 13's first-hour case
+            "plant_node: unknown parameter 'enginee.max_power_kw'"
+            " (did you mean 'engine.max_power_kw'?)",
+        ),
+        (
             "engine.max_power_kw:=2000.0",
             "plant_node: engine.max_power_kw: 2000.0 is out of range"
             " (allowed: a number in [5, 1000])",
@@ -61,6 +68,15 @@ def test_bad_values_on_the_command_line(
 ) -> None:
     line = error_line(run_plant(workspace, ros_env, "-p", arg))
     assert expected in line
+
+
+def test_unknown_parameter_before_the_rate_warning(
+    workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    """-p rate_hz:=10 alone warns (publish_rate_hz above it); with a misspelt name beside it the
+    refusal comes first and is the only line: names are checked before any other message."""
+    out = run_plant(workspace, ros_env, "-p", "rate_hz:=10", "-p", "lockstp:=true")
+    assert error_line(out) == "plant_node: unknown parameter 'lockstp' (did you mean 'lockstep'?)"
 
 
 def test_bad_parameter_files(workspace: Workspace, ros_env: dict[str, str], tmp_path: Path) -> None:

@@ -66,7 +66,7 @@ from std_srvs.srv import Trigger
 from mwm_common.counters import SequenceGaps
 from mwm_common.lockstep import Advance, PlantClock, Publish, Watchdog, ns_of, ns_to_sec_nsec
 from mwm_common.messages import MachineState as MachineStateData
-from mwm_common.node_main import counting, run_node
+from mwm_common.node_main import check_declared, counting, run_node
 from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import changed_values, declare
 from mwm_interfaces.msg import ActuatorCommand, MachineState, WorkEnvironment
@@ -85,11 +85,15 @@ def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
 class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        node_values = self._check_node_params(declare(self, NODE))
+        # every parameter checked (names, types, ranges) before the node says anything or
+        # starts anything: a bad one is the only line (run_node: exit 2)
+        node_values = declare(self, NODE)
         self.env_params = declare(self, ENVIRONMENT)
         params_file = node_values["params_file"]
         base = load_params(params_file) if params_file else load_params()
         values = validate(declare(self, physics(base)), source="ROS parameters")
+        check_declared(self)  # a misspelt parameter: refused before "ready"
+        node_values = self._check_node_params(node_values)
         self.rate_hz = node_values["rate_hz"]
         self.publish_every = max(1, round(self.rate_hz / node_values["publish_rate_hz"]))
         self.command_timeout = node_values["command_timeout_s"]
