@@ -68,8 +68,10 @@ def test_configuration_error_is_one_line_exit_2(
             args += ["-p", o]
     proc = procs.spawn(args, name="can_bridge_node")
     assert proc.wait(30) == 2, proc.output
-    errors = [ln for ln in proc.lines if ln.startswith("can_bridge_node: ")]
-    assert len(errors) == 1, proc.output
+    # every parameter is checked before the node logs anything (no parameter dump, no
+    # "J1939 bridge on"): the error is its only output line
+    errors = proc.lines
+    assert len(errors) == 1 and errors[0].startswith("can_bridge_node: "), proc.output
     for word in expect:
         assert word in errors[0], errors[0]
     assert "Traceback" not in proc.output

@@ -60,6 +60,8 @@ class CanBridgeNode(Node):
     def __init__(self) -> None:
         super().__init__("can_bridge_node")
         route_logging(self)
+        # every parameter checked (names, types, ranges, the DBC) before the node says anything
+        # or starts anything: a bad one is the only line (run_node: exit 2)
         values = self._declare_all()
         check_declared(self)  # unknown keys (a misspelt -p or params-file key): refused
         st = settings_from(values)  # every value checked before anything starts
@@ -68,6 +70,8 @@ class CanBridgeNode(Node):
             self.codec = J1939Codec(dbc)
         except Exception as exc:  # a DBC that does not load is a configuration error
             raise UserError(f"dbc_file: cannot load {dbc!r}: {one_line(exc)}") from None
+        lines = [f"  {name}: {value!r}" for name, value in values.items()]
+        self.get_logger().info("parameters:\n" + "\n".join(lines))
         self.cfg = st.config
         mode = self.cfg.mode
         self.bus = ResilientBus(
@@ -120,10 +124,7 @@ class CanBridgeNode(Node):
     def _declare_all(self) -> dict[str, Any]:
         # every -p / params-file value is checked against the schema first (one line naming
         # the key); ranges and units go into the descriptors; integers stay doubles
-        values = declare(self, SCHEMA)
-        lines = [f"  {name}: {value!r}" for name, value in values.items()]
-        self.get_logger().info("parameters:\n" + "\n".join(lines))
-        return values
+        return declare(self, SCHEMA)
 
     # -- ROS -> bridge ---------------------------------------------------------------------
     def _on_state(self, msg: MachineState) -> None:
