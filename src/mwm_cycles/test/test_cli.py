@@ -111,6 +111,11 @@ def test_compare_layout(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> N
     assert table.splitlines()[0].startswith("Table 6.1")
     assert "0.2000 | 0.1322" in table and "100.0 | 150.3" in table
     assert "-50.0 | -13.7" in table and "-50.0 | -26.4" in table
+    # the bars of a column one above the other, whatever the widths of the numbers
+    fake[1]["normal"]["cycle_time_s"] = 1000.0
+    rows = [ln for ln in compare_table(fake).splitlines() if ln[:4] in ("1500", "1800")]
+    bars = {tuple(i for i, c in enumerate(ln) if c == "|") for ln in rows}
+    assert len(rows) == 6 and len(bars) == 1, rows
 
 
 def test_optimizer_status_says_converged_or_not() -> None:

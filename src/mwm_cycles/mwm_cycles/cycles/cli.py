@@ -203,6 +203,11 @@ def _fmt(x: Any, spec: str) -> str:
     return format(x, spec)
 
 
+def _pair(ours: str, thesis: str, width: int, thesis_w: int = 7) -> str:
+    """'ours | thesis' in ``width`` characters, the bars of a column one above the other."""
+    return f"{ours:>{width - 3 - thesis_w}} | {thesis:<{thesis_w}}"
+
+
 def compare_table(results: Sequence[dict[str, Any]]) -> str:
     """Tables 6.1 / 6.2 layout: per table, the normal block, the optimal block, the relative
     block; ours beside the thesis' numbers. Scenarios without thesis numbers come last."""
@@ -234,8 +239,8 @@ def compare_table(results: Sequence[dict[str, Any]]) -> str:
             for r in rows:
                 m = r[mode]
                 th = r.get(f"thesis_{mode}") or {}
-                fuel = f"{_fmt(m['fuel_l'], '.4f')} | {_fmt(th.get('fuel_l'), '.4f')}"
-                tim = f"{_fmt(m['cycle_time_s'], '.1f')} | {_fmt(th.get('time_s'), '.1f')}"
+                fuel = _pair(_fmt(m["fuel_l"], ".4f"), _fmt(th.get("fuel_l"), ".4f"), 26)
+                tim = _pair(_fmt(m["cycle_time_s"], ".1f"), _fmt(th.get("time_s"), ".1f"), 24)
                 flag = "" if m["completed"] else f"   ({m['status']})"
                 lines.append(f"{r['label']:<{w}}{fuel:>26}{tim:>24}{flag}")
         lines.append("OPTIMAL vs NORMAL DRIVE MODE")
@@ -247,10 +252,10 @@ def compare_table(results: Sequence[dict[str, Any]]) -> str:
             tn, tt = r.get("thesis_normal"), r.get("thesis_optimal")
             ft = relative(tt["fuel_l"], tn["fuel_l"]) if tn and tt else None
             ttt = relative(tt["time_s"], tn["time_s"]) if tn and tt else None
-            fuel = f"{_fmt(fo, '+.1f')} | {_fmt(ft, '+.1f')}"
-            tim = f"{_fmt(to, '+.1f')} | {_fmt(ttt, '+.1f')}"
+            fuel = _pair(_fmt(fo, "+.1f"), _fmt(ft, "+.1f"), 26)
+            tim = _pair(_fmt(to, "+.1f"), _fmt(ttt, "+.1f"), 24)
             lines.append(f"{r['label']:<{w}}{fuel:>26}{tim:>24}")
-    return "\n".join(lines).lstrip("\n")
+    return "\n".join(line.rstrip() for line in lines).lstrip("\n")
 
 
 def compare_results(
