@@ -262,14 +262,22 @@ def recording_title(run: dict[str, Any], scenario: Any, bag: Path) -> str:
 
 
 def recording_health(
-    rec: Recording, state_gaps: int | None = None, states: int = 0
+    rec: Recording,
+    state_gaps: int | None = None,
+    states: int = 0,
+    states_missing: int | None = None,
 ) -> dict[str, Any]:
     """The health verdict (:mod:`mwm_bringup.health`) of a recording: the recorded
     ``diagnostics`` at their receive times, lockstep when /clock was recorded, the end of the
     run at the driver's last operator_input (else the last machine_state)."""
     ts = typestore()
     lockstep = any(t.rsplit("/", 1)[-1] == "clock" for t, _, _ in rec.messages)
-    health = Health(lockstep=lockstep, state_gaps=state_gaps, recorded_states=states)
+    health = Health(
+        lockstep=lockstep,
+        state_gaps=state_gaps,
+        recorded_states=states,
+        states_missing=states_missing,
+    )
     end = {"operator_input": None, "machine_state": None}
     for topic, t_ns, raw in rec.messages:
         base = topic.rsplit("/", 1)[-1]
@@ -331,6 +339,7 @@ def summarize(
     dts_all = [b - a for a, b in zip(t_all, t_all[1:], strict=False)]
     tick = sorted(dts_all)[len(dts_all) // 2] if dts_all else 0.0
     gaps = [(a, b) for a, b in zip(t_all, t_all[1:], strict=False) if tick and b - a > 1.5 * tick]
+    missing = sum(round((b - a) / tick) - 1 for a, b in gaps)  # the states the gaps lack
     i0, i1 = 0, n - 1
     if cycle is not None:
         i0 = next((i for i, x in enumerate(t_all) if x >= cycle["start_s"] - 1e-9), 0)
@@ -370,10 +379,11 @@ def summarize(
         "state_messages": n,
         "state_tick_s": tick,
         "state_gaps": len(gaps),
+        "states_missing": missing,
         "first_gap": list(gaps[0]) if gaps else None,
         "message_counts": counts,
         **({"recording": recording_info(rec)} if rec is not None else {}),
-        **({"health": recording_health(rec, len(gaps), n)} if rec is not None else {}),
+        **({"health": recording_health(rec, len(gaps), n, missing)} if rec is not None else {}),
     }
 
 
@@ -396,7 +406,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"B {s['max_pressure_b_bar']:.0f} bar",
         "time in gear     " + ", ".join(f"{k}: {v:.1f} s" for k, v in s["time_in_gear_s"].items()),
         f"recording        {s['state_messages']} states every {s['state_tick_s'] * 1e3:.1f} ms, "
-        f"{s['state_gaps']} gaps",
+        f"{s['state_gaps']} gaps ({s.get('states_missing', 0)} states missing)",
     ]
     info = s.get("recording")
     if info and info["states_received"] is not None:

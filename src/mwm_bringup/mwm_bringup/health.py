@@ -80,6 +80,13 @@ BOUNDS: tuple[Bound, ...] = (
         share=True,
     ),
     Bound(
+        "states_missing",
+        "states missing in the gaps between recorded states (a gap's machine time over the tick, "
+        "less one; recordings): a few long gaps lose more than many short ones",
+        0.005,
+        share=True,
+    ),
+    Bound(
         "watchdog_timeouts",
         "plant command watchdog expiries: no valid actuator_command for command_timeout_s "
         "(plant `command_timeouts`)",
@@ -132,6 +139,7 @@ class Health:
     lockstep: bool
     samples: dict[str, list[_Sample]] = field(default_factory=dict)  # status name -> samples
     state_gaps: int | None = None  # from a recording; None live
+    states_missing: int | None = None  # the states those gaps lack; None live
     recorded_states: int = 0  # the states of a recording: the base of state_gaps
 
     def add(self, wall: float, name: str, values: Mapping[str, str]) -> None:
@@ -183,6 +191,7 @@ class Health:
             "overruns": _int(pv, "overruns") if has_plant else None,
             "messages_lost": lost if last else None,
             "state_gaps": self.state_gaps,
+            "states_missing": self.states_missing,
             "watchdog_timeouts": _int(pv, "command_timeouts") if has_plant else None,
             "lockstep_timeouts": _int(pv, "lockstep_timeouts") if has_plant else None,
             "bridge_command_timeouts": bridge
@@ -215,7 +224,8 @@ def judge(fig: Mapping[str, Any], lockstep: bool) -> dict[str, Any]:
             text = f"real-time factor {value:.3f} outside {b.limit_text()}"
         else:
             # gaps between recorded states: a share of the recorded states
-            base = int(fig.get("recorded_states") or states) if b.key == "state_gaps" else states
+            recorded = b.key in ("state_gaps", "states_missing")
+            base = int(fig.get("recorded_states") or states) if recorded else states
             allowed = b.allowed(base)
             ok = value <= allowed
             of = f" ({b.limit_text()} = {allowed:g} of {base})" if b.share else ""

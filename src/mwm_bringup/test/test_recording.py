@@ -105,9 +105,12 @@ def test_4kib_overwritten_is_damage(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert loss.t1_ns - loss.t0_ns == pytest.approx(0.99e9, abs=0.011e9)
     # --partial: a warning, then the analysis of what is whole: no gap hidden
     code, out, err = run(capsys, str(bag), "--partial", "--json")
-    assert code == 0 and "warning" in err and "is damaged" in err
+    assert "warning" in err and "is damaged" in err
     s = json.loads(out)
     assert s["state_messages"] == N - 100 and s["state_gaps"] == 1
+    # one gap, but 100 states missing: more than 0.5 % of the recorded, so the run is degraded
+    assert s["states_missing"] == 100 and code == 3
+    assert any(r.startswith("states missing 100 > ") for r in s["health"]["reasons"]), s["health"]
     assert s["recording"]["damage"].startswith("200 messages")
 
 
