@@ -466,3 +466,157 @@ def test_hst_design_prints_words_units_and_its_inputs(capsys: pytest.CaptureFixt
     assert _one_line(capsys.readouterr().err) == (
         "mwm-hst-design: --vmax-kmh: 0.0 is out of range in [1, 200]"
     )
+
+
+# --- user errors caught before any node starts or any long work (issue 13) --------------------
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"  # the first bytes of every MCAP file
+
+
+@pytest.fixture
+def no_long_work(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A tripwire: starting the graph or running a test fails the test (the checks come first)."""
+    import mwm_bringup.run
+    import mwm_bringup.testbench
+
+    def started(*_a: Any, **_k: Any) -> Any:
+        raise AssertionError("the long work started before the arguments were checked")
+
+    monkeypatch.setattr(mwm_bringup.run, "run_graph", started)
+    monkeypatch.setattr(mwm_bringup.testbench, "run_test", started)
+
+
+def _user_errors(tmp_path: Path) -> list[tuple[str, Callable[[], int], str]]:
+    from mwm_bringup.analysis import main as analyze
+    from mwm_bringup.faultcli import main as fault
+    from mwm_bringup.run import main as graph
+    from mwm_bringup.testbench import main as mwm_test
+    from mwm_cycles.cycles.cli import main as sim
+    from mwm_cycles.cycles.explain import main as explain
+    from mwm_cycles.cycles.plotcli import main as plot
+
+    mcap = tmp_path / "bag_0.mcap"
+    mcap.write_bytes(MCAP_MAGIC + bytes(range(256)))
+    afile = tmp_path / "notes.txt"
+    afile.write_text("a file\n")
+    under_file = str(afile / "x")  # a folder that cannot be created: its parent is a file
+    ns_rule = "must be '/' and names of letters, digits and '_' (not starting with a digit)"
+    binary = "not a scenario: a scenario is a YAML text file (mwm-sim list), this file is binary"
+    return [
+        ("mwm-graph", lambda: graph(["--namespace", "bad ns"]), f"--namespace 'bad ns': {ns_rule}"),
+        ("mwm-fault", lambda: fault(["inject", "edc_a.open", "--namespace", "bad ns"]), ns_rule),
+        (
+            "mwm-graph",
+            lambda: graph(["--namespace", "m2"]),
+            "must start with '/': did you mean '/m2'?",
+        ),
+        ("mwm-graph", lambda: graph(["--namespace", "/m2/"]), "trailing '/': did you mean '/m2'?"),
+        ("mwm-graph", lambda: graph(["--duration", "-3"]), "--duration must be >= 0 s"),
+        ("mwm-graph", lambda: graph(["--timeout", "-1"]), "--timeout must be > 0 s, got -1"),
+        ("mwm-graph", lambda: graph(["--analyze"]), "--analyze needs --record DIR"),
+        (
+            "mwm-graph",
+            lambda: graph(["--record", under_file]),
+            f"--record {under_file}: {afile} is a file",
+        ),
+        ("mwm-test", lambda: mwm_test([str(mcap), "--offline"]), f"{mcap}:0: {binary}"),
+        (
+            "mwm-test",
+            lambda: mwm_test(["--offline", "--junit", "/proc/x/j.xml"]),
+            "--junit /proc/x/j.xml: cannot create files in /proc",
+        ),
+        (
+            "mwm-test",
+            lambda: mwm_test(["--offline", "--report", under_file]),
+            f"--report {under_file}: {afile} is a file",
+        ),
+        (
+            "mwm-test",
+            lambda: mwm_test(["--offline", "--junit", str(tmp_path)]),
+            f"--junit {tmp_path}: is a folder, not a file",
+        ),
+        (
+            "mwm-analyze",
+            lambda: analyze([str(mcap), "--out", under_file]),
+            f"--out {under_file}: {afile} is a file",
+        ),
+        ("mwm-sim", lambda: sim(["run", str(mcap)]), f"{mcap}:0: {binary}"),
+        (
+            "mwm-sim",
+            lambda: sim(["run", "--out", str(afile)]),
+            f"--out {afile}: is a file, not a folder",
+        ),
+        (
+            "explain",
+            lambda: explain([str(mcap)]),
+            f"{mcap}: not a run summary: a summary is a JSON text file",
+        ),
+        (
+            "mwm-sim sweep",
+            lambda: sim(["sweep", "mode_b", "--param", "a=1", "--workers", "-1"]),
+            "argument --workers: must be >= 0 (0: the CPU count), got -1",
+        ),
+        (
+            "mwm-sim compare",
+            lambda: sim(["compare", "--workers", "-2"]),
+            "argument --workers: must be >= 0 (0: the CPU count), got -2",
+        ),
+        (
+            "mwm-plot",
+            lambda: plot(["overlay", str(mcap), str(mcap)]),
+            f"{mcap}: is a file; RUN is a result folder",
+        ),
+        (
+            "mwm-fault",
+            lambda: fault(["inject", "leakage.factor=-1"]),
+            "fault 'leakage.factor': value -1 out of range [0, 1000]",
+        ),
+        (
+            "mwm-fault",
+            lambda: fault(["inject", "engine.derate=150"]),
+            "fault 'engine.derate': value 150 out of range [0, 100] %",
+        ),
+    ]
+
+
+def test_user_errors_are_one_line_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_long_work: None
+) -> None:
+    """Each user error a new user met: one line '<tool>: <what is wrong>' naming the option or
+    file and what is allowed, exit 2, no traceback, and nothing started (the tripwire)."""
+    from mwm_common.cli import run_tool
+
+    for tool, call, problem in _user_errors(tmp_path):
+        code = run_tool(tool, call)
+        line = _one_line(capsys.readouterr().err)
+        assert code == 2 and line.startswith(f"{tool}: ") and problem in line, (tool, line)
+        # the dimensionless unit '1' is not printed; a real unit ('%') is
+        assert not line.endswith("] 1"), line
+
+
+def test_namespaces_and_worker_counts_that_are_accepted() -> None:
+    from mwm_bringup.graph import GraphConfig, namespace_problem, remappings
+    from mwm_cycles.cycles.cli import build_parser
+    from mwm_cycles.cycles.study import executor
+
+    for ns in ("", "/", "/m2", "/site_1/m2", "/_x"):
+        assert namespace_problem(ns) == "", ns
+    for ns in ("m2", "/2m", "//m2", "/m-2", "/m2/", "/a b", "/ä"):
+        assert namespace_problem(ns).startswith(f"namespace {ns!r}: "), ns
+    assert remappings(GraphConfig(namespace="/m2").namespace) == [("/clock", "/m2/clock")]
+    with pytest.raises(ValueError, match="must start with '/'"):
+        GraphConfig(namespace="m2")  # the launch file's path: the same check
+    # --workers 0 is the CPU count, as --help says (a pool of that many processes)
+    args = build_parser().parse_args(["compare", "--workers", "0"])
+    assert args.workers == 0
+    with executor(None, args.workers) as ex:
+        assert ex._max_workers == (os.cpu_count() or 1)  # type: ignore[attr-defined]
+
+
+def test_help_descriptions_are_plain_text(monkeypatch: pytest.MonkeyPatch) -> None:
+    """--help shows the module docstring's first line without reStructuredText quoting."""
+    for name in sorted(TOOLS):
+        description = tool_parser(name, monkeypatch).description or ""
+        assert "``" not in description and ":mod:" not in description, (name, description)
+    graph = tool_parser("mwm-graph", monkeypatch).description
+    assert graph == "mwm-graph: start the node graph of launch/mwm_graph.launch.py as processes."

@@ -28,7 +28,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from mwm_common.cli import ArgumentParser, require_parquet, run_tool
+from mwm_common.cli import ArgumentParser, doc_line, output_problem, require_parquet, run_tool
 from mwm_common.ros_messages import msg_to_dict
 from mwm_cycles.cycles.metrics import (
     energy_balance,
@@ -424,7 +424,7 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = ArgumentParser(prog="mwm-analyze", description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="mwm-analyze", description=doc_line(__doc__))
     ap.add_argument(
         "bag",
         metavar="BAG",
@@ -458,6 +458,10 @@ def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
     if a.parquet:
         require_parquet("--parquet")
+    problem = output_problem(a.out, "--out", folder=True) if a.out else ""
+    if problem:
+        print(f"mwm-analyze: {problem}", file=sys.stderr)
+        return 2
     bag = Path(a.bag)
     try:
         if a.repair:

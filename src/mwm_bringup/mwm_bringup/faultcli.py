@@ -22,6 +22,8 @@ from typing import Any
 from mwm_common.cli import ArgumentParser, run_tool
 from mwm_common.faults import FaultError, markdown_table, parse_faults
 
+from .graph import namespace_problem
+
 SERVICE = "plant_node/inject_fault"
 
 
@@ -116,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if a.duration < 0:
         print(f"mwm-fault: --duration must be >= 0, got {a.duration:g}", file=sys.stderr)
+        return 2
+    if a.timeout <= 0:
+        print(f"mwm-fault: --timeout must be > 0 s, got {a.timeout:g}", file=sys.stderr)
+        return 2
+    problem = namespace_problem(a.namespace, "--namespace")
+    if problem:
+        print(f"mwm-fault: {problem}", file=sys.stderr)
         return 2
     try:
         parse_faults(a.faults)

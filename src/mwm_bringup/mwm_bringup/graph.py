@@ -10,6 +10,7 @@ very same list as processes where ros2launch is not installed. No ROS import her
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +33,31 @@ LOOP_MIRROR_PARAMETERS: dict[str, Any] = {
     "transmission_name": "0x000003000001A083",
     "forward_operator_input": False,
 }
+
+
+_NS_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def namespace_problem(namespace: str, what: str = "namespace") -> str:
+    """'' when ``namespace`` is a ROS namespace a graph can run in ('' or '/': the root), else
+    one line naming it and the rule: absolute, '/'-separated names of letters, digits and '_'
+    (not starting with a digit), no '//', no trailing '/'. mwm-graph, mwm-fault and the launch
+    file check it before a node starts (rcl would refuse it in every node, or rclpy with a
+    traceback)."""
+    if namespace in ("", "/"):
+        return ""
+    tokens = namespace.split("/")
+    if tokens[0] == "" and namespace[1:] and all(_NS_TOKEN.fullmatch(t) for t in tokens[1:]):
+        return ""
+    rule = (
+        "must be '/' and names of letters, digits and '_' (not starting with a digit) joined by "
+        "'/', e.g. /m2 or /site1/m2"
+    )
+    fixed = "/" + "/".join(t for t in tokens if t)
+    if fixed != namespace and all(_NS_TOKEN.fullmatch(t) for t in fixed[1:].split("/")):
+        first = "must start with '/'" if tokens[0] else "no '//' and no trailing '/'"
+        return f"{what} {namespace!r}: {first}: did you mean {fixed!r}?"
+    return f"{what} {namespace!r}: {rule}"
 
 
 class LockstepRefused(ValueError):
@@ -121,6 +147,9 @@ class GraphConfig:
     can_hub_port: int = 0  # > 0: start the user-space CAN hub on this loopback port
 
     def __post_init__(self) -> None:
+        problem = namespace_problem(self.namespace)
+        if problem:
+            raise ValueError(problem)
         if self.drive_mode not in ("", *DRIVE_MODES):
             raise ValueError(f"drive_mode must be normal or optimal, got {self.drive_mode!r}")
         if self.controller not in CONTROLLERS:

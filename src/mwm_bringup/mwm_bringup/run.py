@@ -52,9 +52,9 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
-from mwm_common.cli import ArgumentParser
+from mwm_common.cli import ArgumentParser, doc_line, output_problem
 
 from .graph import (
     CONTROLLERS,
@@ -63,6 +63,7 @@ from .graph import (
     LockstepRefused,
     NodeSpec,
     graph_nodes,
+    namespace_problem,
     scenario_problem,
 )
 from .health import EXIT_DEGRADED
@@ -371,8 +372,33 @@ def _add_health(summary_file: str, verdict: dict[str, object]) -> None:
         path.write_text(json.dumps(data, indent=1))
 
 
+def _argument_problem(a: Any) -> str:
+    """The first problem of mwm-graph's arguments that needs no file or node to see, else ''."""
+    problem = namespace_problem(a.namespace, "--namespace")
+    if problem:
+        return problem
+    if a.duration < 0:
+        return f"--duration must be >= 0 s (0: no limit), got {a.duration:g}"
+    if a.timeout <= 0:
+        return f"--timeout must be > 0 s, got {a.timeout:g}"
+    if a.analyze and not a.record:
+        return "--analyze needs --record DIR (it analyses that recording)"
+    if a.out and not a.analyze:
+        return "--out is the folder of --analyze's results: add --analyze (and --record DIR)"
+    for opt, path, folder in (
+        ("--record", a.record, True),
+        ("--log-dir", a.log_dir, True),
+        ("--summary-file", a.summary_file, False),
+        ("--out", a.out, True),
+    ):
+        problem = output_problem(path, opt, folder=folder) if path else ""
+        if problem:
+            return problem
+    return ""
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = ArgumentParser(prog="mwm-graph", description=__doc__.split("\n")[0])
+    ap = ArgumentParser(prog="mwm-graph", description=doc_line(__doc__))
     ap.add_argument(
         "--scenario",
         default="mode_b",
@@ -392,7 +418,11 @@ def main(argv: list[str] | None = None) -> int:
         help="wall-clock real time instead of the deterministic lockstep",
     )
     ap.add_argument(
-        "--namespace", default="", help="namespace of the machine's nodes and of its clock"
+        "--namespace",
+        default="",
+        metavar="NS",
+        help="namespace of the machine's nodes and of its clock: '/' and names of letters, "
+        "digits and '_' joined by '/', e.g. /m2 (default: the root)",
     )
     ap.add_argument(
         "--controller",
@@ -432,20 +462,34 @@ def main(argv: list[str] | None = None) -> int:
         help="the driver's summary JSON, with the health verdict added",
     )
     ap.add_argument("--log-dir", default="", help="write each node's output to DIR/<node>.log")
-    ap.add_argument("--duration", type=float, default=0.0, help="stop after S s wall (0: never)")
+    ap.add_argument(
+        "--duration",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="stop after S >= 0 s wall (default 0: never)",
+    )
     ap.add_argument(
         "--timeout",
         type=float,
         default=3600.0,
         metavar="S",
-        help="give up (stop the graph, exit 1) after S s wall (default 3600)",
+        help="give up (stop the graph, exit 1) after S > 0 s wall (default 3600)",
     )
-    ap.add_argument("--analyze", action="store_true", help="analyse the recording at the end")
-    ap.add_argument("--out", default="", help="with --analyze: folder for summary and plots")
+    ap.add_argument(
+        "--analyze", action="store_true", help="analyse the recording (--record DIR) at the end"
+    )
+    ap.add_argument(
+        "--out", default="", metavar="DIR", help="with --analyze: folder for summary and plots"
+    )
     ap.add_argument(
         "--no-health", action="store_true", help="no health monitor (no verdict, exit code)"
     )
     a = ap.parse_args(argv)
+    problem = _argument_problem(a)
+    if problem:
+        print(f"mwm-graph: {problem}", file=sys.stderr)
+        return 2
     try:
         cfg = GraphConfig(
             namespace=a.namespace,

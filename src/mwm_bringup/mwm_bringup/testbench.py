@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from mwm_common.cli import doc_line, output_problem
+
 from .junit import ERROR, FAIL, PASS, SKIP, CaseResult, write_junit
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_DEGRADED = 0, 1, 2, 3
@@ -83,6 +85,8 @@ def load_suite(arg: str) -> Suite:
             doc = load_yaml(p.read_text(encoding="utf-8"), str(p))
         except ScenarioError as exc:
             raise UsageError(str(exc)) from None
+        except UnicodeDecodeError:
+            raise UsageError(f"{p}: not a suite or scenario (a YAML text file): binary") from None
         if isinstance(doc, LDict) and "tests" in doc:
             for k in doc:
                 if k not in ("name", "description", "tests"):
@@ -107,6 +111,19 @@ def load_suite(arg: str) -> Suite:
     except FileNotFoundError as exc:
         raise UsageError(str(exc)) from None
     return Suite(sp.stem, "", (sp,), str(sp))
+
+
+def _check_scenarios(suites: Sequence[Suite]) -> None:
+    """Every test's scenario loads (UsageError naming the first that does not), before the
+    first test runs: a bad file in a suite stops the run at once, not after the others."""
+    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
+
+    for s in suites:
+        for path in s.tests:
+            try:
+                load_scenario(path)
+            except (ScenarioError, FileNotFoundError) as exc:
+                raise UsageError(str(exc)) from None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -545,7 +562,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _main(argv: list[str] | None) -> int:
-    ap = _Parser(prog="mwm-test", description=__doc__.split("\n")[0])
+    ap = _Parser(prog="mwm-test", description=doc_line(__doc__))
     ap.add_argument("suites", nargs="*", help="suite files or scenarios (default: the fault suite)")
     ap.add_argument(
         "--controller",
@@ -579,8 +596,17 @@ def _main(argv: list[str] | None) -> int:
     a = ap.parse_args(argv)
     if a.offline and a.controller != "node":
         raise UsageError("--offline runs the built-in controller: use it with --controller node")
+    for opt, path, folder in (
+        ("--junit", a.junit, False),
+        ("--report", a.report, True),
+        ("--out", a.out, True),
+    ):
+        problem = output_problem(path, opt, folder=folder) if path else ""
+        if problem:
+            raise UsageError(problem)
     names = a.suites or [str(_shipped_dir() / DEFAULT_SUITE)]
     suites = [load_suite(n) for n in names]
+    _check_scenarios(suites)
     suite_name = suites[0].name if len(suites) == 1 else "+".join(s.name for s in suites)
     backend = "offline" if a.offline else a.controller
     graph_args: list[str] = []

@@ -19,8 +19,11 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import re
 import sys
+import tempfile
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, NoReturn
 
 from .errors import EXIT_USER_ERROR, UserError
@@ -100,6 +103,38 @@ def options_without_help(parser: argparse.ArgumentParser) -> list[str]:
             name = action.option_strings[-1] if action.option_strings else action.dest
             missing.append(f"{parser.prog} {name}")
     return missing
+
+
+def doc_line(doc: str | None) -> str:
+    """The first line of a module docstring as plain text for ``--help``: reStructuredText
+    quoting (```launch/x.py```, ```mwm-graph```) dropped."""
+    line = (doc or "").strip().split("\n")[0]
+    return re.sub(r"`+([^`]*)`+", r"\1", line)
+
+
+def output_problem(path: str, option: str, *, folder: bool) -> str:
+    """'' when ``path`` (a folder with ``folder``, else a file) can be written later, else one
+    line naming ``option`` and what is wrong; checked before a tool's long work, so that it
+    does not fail at the end. Probes the nearest existing folder with a temporary file (no
+    trace left; ``os.access`` says yes to root even where nothing can be created)."""
+    p = Path(path)
+    if p.exists():
+        if folder and not p.is_dir():
+            return f"{option} {path}: is a file, not a folder"
+        if not folder and p.is_dir():
+            return f"{option} {path}: is a folder, not a file"
+    parent = p if folder and p.is_dir() else p.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"{option} {path}: {parent} is a file, not a folder"
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".mwm-probe-", dir=parent)
+    except OSError as exc:
+        return f"{option} {path}: cannot create files in {parent} ({exc.strerror})"
+    os.close(fd)
+    os.unlink(probe)
+    return ""
 
 
 def require_parquet(what: str) -> None:

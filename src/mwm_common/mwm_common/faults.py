@@ -260,7 +260,8 @@ def make_fault(target: str, mode: str, value: float | None = None) -> Fault:
         return Fault(target, mode, m.default)
     v = m.default if value is None else float(value)
     if not math.isfinite(v) or not m.lo <= v <= m.hi:
-        rng = f"[{m.lo:g}, {m.hi:g}] {m.unit}".rstrip()
+        unit = "" if m.unit in ("", "1") else f" {m.unit}"  # '1': dimensionless, no unit
+        rng = f"[{m.lo:g}, {m.hi:g}]{unit}"
         raise FaultError(f"fault '{target}.{mode}': value {v:g} out of range {rng}")
     return Fault(target, mode, v)
 

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from mwm_common.cli import ArgumentParser, require_parquet, run_tool
+from mwm_common.cli import ArgumentParser, output_problem, require_parquet, run_tool
 from mwm_common.errors import UserError
 
 from .metrics import json_safe
@@ -451,6 +451,17 @@ def optimizer_status(res: Any) -> str:
 # ---------------------------------------------------------------------------------------------
 
 
+def _workers(text: str) -> int:
+    """--workers N: a count of processes >= 0 (0, as not given: the CPU count)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (0: the CPU count), got {n}")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = ArgumentParser(
         prog="mwm-sim",
@@ -522,7 +533,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="a plant or controller parameter for every run, e.g. optimal.n_ps_rpm=1200",
     )
-    p.add_argument("--workers", type=int, help="local processes (default: CPU count)")
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local processes (default and 0: the CPU count)",
+    )
     p.add_argument("--cluster", metavar="ADDRESS", help="Dask scheduler address")
     p.set_defaults(fn=cmd_compare)
 
@@ -537,7 +553,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=SPEC",
         help="KEY=START:STOP:COUNT or KEY=V1,V2,... (repeat for a multi-dimensional grid)",
     )
-    p.add_argument("--workers", type=int, help="local processes (default: CPU count)")
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local processes (default and 0: the CPU count)",
+    )
     p.add_argument(
         "--cluster",
         metavar="ADDRESS",
@@ -572,7 +593,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--seed", type=int, default=1, help="seed of the optimizer's random numbers (default 1)"
     )
-    p.add_argument("--workers", type=int, help="local processes (default: CPU count)")
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local processes (default and 0: the CPU count)",
+    )
     p.add_argument("--cluster", metavar="ADDRESS", help="Dask scheduler address")
     p.set_defaults(fn=cmd_optimize)
     return ap
@@ -581,6 +607,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    problem = output_problem(args.out, "--out", folder=True) if getattr(args, "out", "") else ""
+    if problem:
+        print(f"mwm-sim: {problem}", file=sys.stderr)
+        return 2
     try:
         return int(args.fn(args))
     except (ScenarioError, FileNotFoundError, ValueError, UserError) as exc:

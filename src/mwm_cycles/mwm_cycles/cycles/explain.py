@@ -203,6 +203,11 @@ def load(path: str) -> dict[str, Any]:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise ValueError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:  # a recording or a figure given as the summary
+        raise ValueError(
+            f"{path}: not a run summary: a summary is a JSON text file (summary.json of "
+            "mwm-sim run or mwm-analyze), this file is binary"
+        ) from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not a summary (JSON: {exc.msg}, line {exc.lineno})") from None
     if not isinstance(doc, dict) or not {"drive_mode", "fuel_l", "cycle_time_s"} <= set(doc):

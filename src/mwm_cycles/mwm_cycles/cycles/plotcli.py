@@ -32,6 +32,16 @@ from .scenario import Scenario, ScenarioError, load_scenario
 
 def find_run(folder: Path) -> tuple[Path, Path]:
     """(timeseries.csv, summary.json) of a result folder; UserError naming what is missing."""
+    if folder.is_file():
+        try:
+            find_run(folder.parent)
+            hint = f"; did you mean its folder {folder.parent}?"
+        except UserError:
+            hint = ""
+        raise UserError(
+            f"{folder}: is a file; RUN is a result folder (with timeseries.csv and summary.json) "
+            f"of mwm-sim run, mwm-analyze or run_cycle.sh{hint}"
+        )
     if not folder.is_dir():
         raise UserError(f"{folder}: no such folder (a result folder of mwm-sim run, "
                         "mwm-analyze or run_cycle.sh)")  # fmt: skip

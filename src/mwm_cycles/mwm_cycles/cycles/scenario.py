@@ -685,6 +685,11 @@ def _read_doc(path: Path, depth: int = 0) -> tuple[Any, str]:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"{source}:0: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:  # a recording, a plot, ... given as the scenario
+        raise ScenarioError(
+            f"{source}:0: not a scenario: a scenario is a YAML text file (mwm-sim list), this "
+            "file is binary"
+        ) from None
     doc = load_yaml(text, source)
     if isinstance(doc, LDict) and "extends" in doc:
         if depth > 4:
