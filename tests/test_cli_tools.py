@@ -571,11 +571,6 @@ def _user_errors(tmp_path: Path) -> list[tuple[str, Callable[[], int], str]]:
             lambda: fault(["inject", "leakage.factor=-1"]),
             "fault 'leakage.factor': value -1 out of range [0, 1000]",
         ),
-        (
-            "mwm-fault",
-            lambda: fault(["inject", "engine.derate=150"]),
-            "fault 'engine.derate': value 150 out of range [0, 100] %",
-        ),
     ]
 
 
@@ -590,12 +585,18 @@ def test_user_errors_are_one_line_before_any_work(
         code = run_tool(tool, call)
         line = _one_line(capsys.readouterr().err)
         assert code == 2 and line.startswith(f"{tool}: ") and problem in line, (tool, line)
-        # the dimensionless unit '1' is not printed; a real unit ('%') is
+        # the dimensionless unit '1' is not printed (tests/test_fault_cli.py: '%' is)
         assert not line.endswith("] 1"), line
 
 
-def test_namespaces_and_worker_counts_that_are_accepted() -> None:
+def test_namespaces_worker_counts_and_outputs_that_are_accepted(tmp_path: Path) -> None:
     from mwm_bringup.graph import GraphConfig, namespace_problem, remappings
+    from mwm_common.cli import output_problem
+
+    # a new folder two levels down, a new file: fine, and the probe leaves nothing behind
+    assert output_problem(str(tmp_path / "a" / "b"), "--out", folder=True) == ""
+    assert output_problem(str(tmp_path / "j.xml"), "--junit", folder=False) == ""
+    assert list(tmp_path.iterdir()) == []
     from mwm_cycles.cycles.cli import build_parser
     from mwm_cycles.cycles.study import executor
 
