@@ -41,7 +41,6 @@ and sets the exit code: 0 ok, 3 degraded,
 
 from __future__ import annotations
 
-import ctypes
 import json
 import os
 import signal
@@ -55,6 +54,13 @@ from pathlib import Path
 from typing import IO, Any
 
 from mwm_common.cli import ArgumentParser, doc_line, output_problem
+from mwm_common.shutdown import (
+    TOOL_STOP_SIGNALS,
+    ignore_stop_signals,
+    interrupt_on_stop_signals,
+    restore_default_signals,
+    term_with_parent,
+)
 
 from .graph import (
     CONTROLLERS,
@@ -81,20 +87,6 @@ def executable(package: str, name: str) -> str:
     return str(path)
 
 
-PR_SET_PDEATHSIG = 1  # linux/prctl.h
-try:
-    _prctl = ctypes.CDLL(None, use_errno=True).prctl  # looked up here, not in the child
-except (OSError, AttributeError):  # not Linux
-    _prctl = None
-
-
-def _term_with_parent() -> None:
-    """In the child, before exec: SIGTERM to it when mwm-graph dies, however it dies (even by
-    SIGKILL), so that no node outlives the run (it stays set across exec)."""
-    if _prctl is not None:
-        _prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM))
-
-
 def start_process(
     args: list[str], env: dict[str, str] | None = None, cwd: str | None = None
 ) -> subprocess.Popen[str]:
@@ -111,35 +103,8 @@ def start_process(
         text=True,
         bufsize=1,
         start_new_session=True,
-        preexec_fn=_term_with_parent,
+        preexec_fn=term_with_parent(),
     )
-
-
-class _Stopping:
-    """SIGTERM (and SIGHUP) stop the run as Ctrl-C does: the nodes are stopped in order. Once
-    the nodes are being stopped, further signals are ignored, so that the stop completes."""
-
-    active = False
-
-    @classmethod
-    def handler(cls, signum: int, frame: object) -> None:
-        if not cls.active:
-            cls.active = True
-            raise KeyboardInterrupt
-
-    @classmethod
-    def install(cls) -> None:
-        cls.active = False
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-                signal.signal(sig, cls.handler)
-
-    @classmethod
-    def restore(cls) -> None:
-        if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-            for sig in (signal.SIGTERM, signal.SIGHUP):
-                signal.signal(sig, signal.SIG_DFL)
 
 
 class Proc:
@@ -268,7 +233,7 @@ def run_graph(
         if not quiet:
             print(f"mwm-graph: started {what} as {cfg.namespace or ''}/{name}", flush=True)
 
-    _Stopping.install()
+    interrupt_on_stop_signals()
     try:
         # hub, recorder and plant first so that nothing is missed; the plant waits for its
         # subscribers in lockstep mode anyway
@@ -344,14 +309,14 @@ def run_graph(
         res.end = time.monotonic()
         return 130
     finally:
-        _Stopping.active = True  # a SIGTERM now must not cut the stop short
+        ignore_stop_signals(TOOL_STOP_SIGNALS)  # a SIGTERM now must not cut the stop short
         # in the reverse order of their start (the commanders before the plant, the hub after
         # the bridges), the recorder last, so that it gets everything the others sent
         for p in sorted(reversed(procs), key=lambda p: p.name == "recorder_node"):
             p.stop()
             if p.log is not None:
                 p.log.close()
-        _Stopping.restore()
+        restore_default_signals(TOOL_STOP_SIGNALS)
 
 
 LOCKSTEP_REFUSAL = (

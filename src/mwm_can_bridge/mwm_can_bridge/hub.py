@@ -13,15 +13,20 @@ The hub listens on loopback only.
 from __future__ import annotations
 
 import argparse
-import os
-import signal
 import socket
 import subprocess
 import sys
 import time
 import uuid
-from collections.abc import Callable
 from types import TracebackType
+
+from mwm_common.shutdown import (
+    TOOL_STOP_SIGNALS,
+    ignore_stop_signals,
+    interrupt_on_stop_signals,
+    restore_default_signals,
+    term_with_parent,
+)
 
 
 def free_port() -> int:
@@ -44,26 +49,6 @@ def port_problem(port: int) -> str | None:
                 "another port or leave --port out for a free one"
             )
     return None
-
-
-def _die_with_parent() -> Callable[[], None] | None:
-    """Linux: a function for ``Popen(preexec_fn=...)`` after which the child gets SIGTERM when
-    this process dies, however it dies (SIGKILL too), so that no hub is left holding the port.
-    Resolved here, in the parent: between fork and exec the child only calls it."""
-    try:
-        import ctypes
-
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):  # pragma: no cover - not Linux
-        return None
-    parent = os.getpid()
-
-    def preexec() -> None:  # pragma: no cover - runs in the child
-        prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
-        if os.getppid() != parent:  # the parent died before prctl took effect
-            os.kill(os.getpid(), signal.SIGTERM)
-
-    return preexec
 
 
 class CanHub:
@@ -104,7 +89,7 @@ class CanHub:
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
             stdin=subprocess.DEVNULL,
-            preexec_fn=_die_with_parent() if self.die_with_parent else None,
+            preexec_fn=term_with_parent() if self.die_with_parent else None,
         )
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -170,10 +155,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"can_hub: {problem}", file=sys.stderr)
             return 2
 
-    def stop(*_: object) -> None:
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, stop)
+    interrupt_on_stop_signals()
     hub = CanHub(port or None, a.channel, die_with_parent=True)
     try:  # a SIGTERM from here on stops the hub process, also while it starts
         try:
@@ -190,8 +172,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM: the stop goes on
+        ignore_stop_signals(TOOL_STOP_SIGNALS)  # a second SIGTERM: the stop goes on
         hub.stop()
+        restore_default_signals(TOOL_STOP_SIGNALS)
     return 0
 
 

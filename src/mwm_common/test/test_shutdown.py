@@ -16,7 +16,7 @@ from mwm_common import shutdown
 
 @pytest.fixture
 def restored_handlers() -> Iterator[None]:
-    saved = {sig: signal.getsignal(sig) for sig in shutdown.STOP_SIGNALS}
+    saved = {sig: signal.getsignal(sig) for sig in shutdown.TOOL_STOP_SIGNALS}
     booked = list(shutdown._requested)  # noqa: SLF001
     try:
         yield
@@ -44,6 +44,23 @@ def test_after_the_stop_signals_are_ignored() -> None:
     shutdown.install_stop_handlers()
     shutdown.ignore_stop_signals()
     assert [signal.getsignal(s) for s in shutdown.STOP_SIGNALS] == [signal.SIG_IGN] * 2
+
+
+@pytest.mark.usefixtures("restored_handlers")
+def test_a_tool_is_interrupted_once_then_stops_in_peace() -> None:
+    """mwm-graph's stop: the first of SIGINT/SIGTERM/SIGHUP raises KeyboardInterrupt, the ones
+    during the clean-up are ignored, and afterwards Python's defaults are back."""
+    shutdown.interrupt_on_stop_signals()
+    with pytest.raises(KeyboardInterrupt):
+        os.kill(os.getpid(), signal.SIGHUP)  # would end the process without the handler
+    os.kill(os.getpid(), signal.SIGTERM)  # during the clean-up: ignored, nothing raised
+    os.kill(os.getpid(), signal.SIGINT)
+    shutdown.restore_default_signals(shutdown.TOOL_STOP_SIGNALS)
+    assert [signal.getsignal(s) for s in shutdown.TOOL_STOP_SIGNALS] == [
+        signal.default_int_handler,
+        signal.SIG_DFL,
+        signal.SIG_DFL,
+    ]
 
 
 @pytest.mark.usefixtures("restored_handlers")
