@@ -41,6 +41,7 @@ from mwm_plant.machine import no_load_model
 from .bagcheck import Recording, RecordingError, describe_losses, open_recording, repair
 from .bagio import typestore
 from .health import Health, exit_code, format_verdict
+from .progress import DRIVER_STATUS_SUFFIX
 
 BAR = 1e5
 
@@ -179,8 +180,8 @@ def recording_info(rec: Recording) -> dict[str, Any]:
 
 def driver_statuses(rec: Recording) -> Iterator[dict[str, str]]:
     """The values of every status the scenario driver (``driver_node``: its status name ends in
-    ': scenario driver') recorded in ``diagnostics``, in recording order; a message that does
-    not deserialize is skipped (load_columns counts it as damage)."""
+    :data:`~.progress.DRIVER_STATUS_SUFFIX`) recorded in ``diagnostics``, in recording order;
+    a message that does not deserialize is skipped (load_columns counts it as damage)."""
     ts = typestore()
     for topic, _t_ns, raw in rec.messages:
         if topic.rsplit("/", 1)[-1] != "diagnostics":
@@ -190,7 +191,7 @@ def driver_statuses(rec: Recording) -> Iterator[dict[str, str]]:
         except Exception:  # noqa: BLE001 - counted as damage by load_columns
             continue
         for st in msg.status:
-            if st.name.endswith(": scenario driver"):
+            if st.name.endswith(DRIVER_STATUS_SUFFIX):
                 yield {kv.key: kv.value for kv in st.values}
 
 

@@ -161,9 +161,8 @@ def run_one(
             from .plots import plot_run, run_title
 
             title = run_title(scenario.title or scenario.name, res.drive_mode)
-            sc = scenario.with_drive_mode(res.drive_mode)
             sub = f"offline run (mwm-sim run) of the scenario {scenario.name}"
-            for p in plot_run(res.columns, title, out_dir / "plots", sub, sc):
+            for p in plot_run(res.columns, title, out_dir / "plots", sub, res.scenario):
                 files.append(str(p.relative_to(out_dir)))
         res.summary["files"] = files
         res.summary["out_dir"] = str(out_dir)

@@ -80,10 +80,10 @@ def _pairs(rows: Sequence[Mapping[str, Any]]) -> list[tuple[Mapping[str, Any], M
 def no_load_lines(model: NoLoadModel, rpm: float = DEMAND_RPM) -> list[str]:
     """The no-load fuel rates at ``rpm``: the engine alone, and with the HST's drag."""
     w = rpm * RPM_TO_RAD_S
-    charge, spin = model.charge_pump_nm(), model.pump_spin_nm(w)
-    drag_kw = (charge + spin) * w / 1e3
+    charge, spin, drag_nm = model.charge_pump_nm(), model.pump_spin_nm(w), model.hst_drag_nm(w)
+    drag_kw = drag_nm * w / 1e3
     alone = model.fuel_rate_l_h(w, 0.0)
-    coupled = model.fuel_rate_l_h(w, charge + spin)
+    coupled = model.fuel_rate_l_h(w, drag_nm)
     return [
         f"  no load at {rpm:.0f} rpm: the engine alone {alone:.2f} l/h (friction "
         f"{model.engine_own_nm(w, w):.1f} N m); with the HST",

@@ -633,7 +633,7 @@ def thesis_figure(entries: Sequence[Mapping[str, Any]], title: str, subtitle: st
         ax.grid(True, axis="y", linewidth=0.3)
         ax.margins(y=0.18)
 
-    ours = {"normal": "tab:blue", "optimal": "tab:orange"}
+    ours = MODE_COLOURS
     light = {"normal": "#a6c8e8", "optimal": "#ffc896"}
 
     def mode_series(key: str, thesis_key: str) -> list[tuple[str, list[float], Mapping[str, Any]]]:
