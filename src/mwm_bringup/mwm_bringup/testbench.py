@@ -37,11 +37,14 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mwm_common.cli import doc_line, output_problem
 
 from .junit import ERROR, FAIL, PASS, SKIP, CaseResult, write_junit
+
+if TYPE_CHECKING:
+    from mwm_cycles.cycles.scenario import Scenario
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_DEGRADED = 0, 1, 2, 3
 BACKENDS = ("node", "loop", "can")
@@ -113,17 +116,19 @@ def load_suite(arg: str) -> Suite:
     return Suite(sp.stem, "", (sp,), str(sp))
 
 
-def _check_scenarios(suites: Sequence[Suite]) -> None:
-    """Every test's scenario loads (UsageError naming the first that does not), before the
-    first test runs: a bad file in a suite stops the run at once, not after the others."""
+def _load_scenarios(suites: Sequence[Suite]) -> dict[Path, Scenario]:
+    """Every test's scenario, loaded before the first test runs (UsageError naming the first
+    that does not load): a bad file in a suite stops the run at once, not after the others."""
     from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
 
+    loaded: dict[Path, Scenario] = {}
     for s in suites:
         for path in s.tests:
             try:
-                load_scenario(path)
+                loaded[path] = load_scenario(path)
             except (ScenarioError, FileNotFoundError) as exc:
                 raise UsageError(str(exc)) from None
+    return loaded
 
 
 # ---------------------------------------------------------------------------------------------
@@ -328,6 +333,7 @@ class TestOutcome:
 
 def run_test(
     path: Path,
+    scenario: Scenario,
     *,
     backend: str,
     offline: bool,
@@ -336,13 +342,8 @@ def run_test(
     classname: str = "",
 ) -> TestOutcome:
     from mwm_cycles.cycles.expect import evaluate, fault_names_of
-    from mwm_cycles.cycles.scenario import ScenarioError, load_scenario
 
     t0 = time.perf_counter()
-    try:
-        scenario = load_scenario(path)
-    except (ScenarioError, FileNotFoundError) as exc:
-        raise UsageError(str(exc)) from None
     name = scenario.name
     why = needs_bus(scenario)
     if why and (offline or backend == "node"):
@@ -606,7 +607,7 @@ def _main(argv: list[str] | None) -> int:
             raise UsageError(problem)
     names = a.suites or [str(_shipped_dir() / DEFAULT_SUITE)]
     suites = [load_suite(n) for n in names]
-    _check_scenarios(suites)
+    scenarios = _load_scenarios(suites)
     suite_name = suites[0].name if len(suites) == 1 else "+".join(s.name for s in suites)
     backend = "offline" if a.offline else a.controller
     graph_args: list[str] = []
@@ -630,6 +631,7 @@ def _main(argv: list[str] | None) -> int:
         for path in s.tests:
             r = run_test(
                 path,
+                scenarios[path],
                 backend=a.controller,
                 offline=a.offline,
                 workdir=base / s.name / path.stem,
