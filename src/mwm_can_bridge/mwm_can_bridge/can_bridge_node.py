@@ -78,6 +78,7 @@ class CanBridgeNode(Node):
             make_bus_factory(st.interface, st.channel, st.bitrate, **st.can_kwargs),
             tx_retries=st.tx_retries,
             backoff_max=st.reconnect_backoff_max,
+            rx_buffer_bytes=st.rx_buffer_bytes,
         )
         self._pub_cmd = None
         if mode is Mode.ECU:
@@ -154,7 +155,9 @@ class CanBridgeNode(Node):
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
         items = self.bridge.diagnostics(
-            now, self.bus.counters, self.bus.is_up, self.bus.channel_info
+            now,
+            bus_info=self.bus.channel_info,
+            bus_status=self.bus.status(now, self.cfg.recent_window),
         )
         items.append(self.runner.rxq.diag_item(now, self.cfg.recent_window))
         items.append(can_faults_item(self.bridge))

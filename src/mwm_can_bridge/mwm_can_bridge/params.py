@@ -141,6 +141,14 @@ def _schema(m: MachineFacts) -> Schema:
         Param("forward_operator_input", True, "subscribe operator_input: EEC2 pedal, OPI1"),
         IntParam("tx_retries", 2, "retries of a frame when the transmit queue is full", "", 0, 100),
         Param("reconnect_backoff_max", 5.0, "maximum wait between reconnects", "s", 0.1, 600.0),
+        IntParam(
+            "rx_buffer_bytes",
+            0,
+            "SocketCAN receive buffer asked of the kernel; 0 = its default (rmem_default)",
+            "byte",
+            0,
+            1 << 28,
+        ),
         Param("poll_period_ms", 0.5, "minimum sleep of the timer thread", "ms", 0.1, 10.0),
         IntParam(
             "rx_queue_size", 256, "frames queued; when full the oldest is dropped", "", 8, 1e5
@@ -177,6 +185,7 @@ class NodeSettings:
     forward_operator_input: bool
     tx_retries: int
     reconnect_backoff_max: float
+    rx_buffer_bytes: int
     poll_period: float  # s
     rx_queue_size: int
     diagnostics_period: float  # s
@@ -281,6 +290,7 @@ def settings_from(values: dict[str, Any]) -> NodeSettings:
         forward_operator_input=v["forward_operator_input"],
         tx_retries=v["tx_retries"],
         reconnect_backoff_max=v["reconnect_backoff_max"],
+        rx_buffer_bytes=v["rx_buffer_bytes"],
         poll_period=v["poll_period_ms"] / 1e3,
         rx_queue_size=v["rx_queue_size"],
         diagnostics_period=v["diagnostics_period"],

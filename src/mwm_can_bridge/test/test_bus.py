@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import errno
 import json
+import logging
 import os
+import shutil
+import socket
 import subprocess
 import sys
 import threading
@@ -22,7 +25,13 @@ from mwm_can_bridge.hub import CanHub
 from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.address_claim import ClaimState
 from mwm_can_bridge.j1939.bridge import BridgeConfig, J1939Bridge
-from mwm_can_bridge.j1939.bus import ResilientBus, make_bus_factory
+from mwm_can_bridge.j1939.bus import (
+    ResilientBus,
+    make_bus_factory,
+    netdev_up,
+    set_receive_buffer,
+    socket_drops,
+)
 from mwm_can_bridge.j1939.codec import J1939Codec
 from mwm_can_bridge.j1939.ids import unpack_id
 from mwm_can_bridge.j1939.mapping import Command, PlantState
@@ -101,9 +110,11 @@ def test_bus_loss_reconnect_with_backoff() -> None:
         on_connect=lambda: connects.append(1),
     )
     assert rb.connect() and connects == [1]
+    assert rb.send(can.Message(arbitration_id=1))  # traffic: the connection is proven
     bus = rb._bus
     assert isinstance(bus, FakeBus)
     bus.fail_send.append(can.CanOperationError("Failed to transmit: Network is down", 100))
+    t_lost = t[0]
     assert not rb.send(can.Message(arbitration_id=1))
     assert not rb.is_up and rb.counters["bus_lost"] == 1 and "shutdown" in log
     assert not rb.send(can.Message(arbitration_id=1))
@@ -114,8 +125,10 @@ def test_bus_loss_reconnect_with_backoff() -> None:
         if rb.is_up:
             break
     assert rb.is_up and connects == [1, 1]
-    gaps = [round(b - a, 3) for a, b in zip(attempts[1:], attempts[2:], strict=False)]
-    assert gaps == [0.1, 0.2, 0.4]  # exponential backoff, capped
+    # first retry 0.1 s after the loss, then 0.2, 0.4, capped at 0.4
+    gaps = [round(b - a, 3) for a, b in zip([t_lost, *attempts[1:]], attempts[1:], strict=False)]
+    assert gaps == [0.1, 0.2, 0.4, 0.4]
+    assert rb.counters["connect_failures"] == 3 and rb.counters["connects"] == 2
     # receive error = bus lost as well
     bus = rb._bus
     assert isinstance(bus, FakeBus)
@@ -123,16 +136,256 @@ def test_bus_loss_reconnect_with_backoff() -> None:
     assert rb.recv(0.01) is None and not rb.is_up
 
 
+def test_transmit_buffer_full_is_a_full_queue() -> None:
+    """python-can's socketcan send raises CanOperationError('Transmit buffer full') without an
+    errno when the socket's send buffer is full: a full queue, never a lost bus."""
+    log: list[str] = []
+    t = [0.0]
+    fails: list[BaseException] = []
+    buses: list[FakeBus] = []
+
+    def factory() -> Any:
+        buses.append(FakeBus(log, fails))
+        return buses[-1]
+
+    claims: list[int] = []
+    rb = ResilientBus(
+        factory,
+        tx_retries=2,
+        clock=lambda: t[0],
+        sleep=lambda s: t.__setitem__(0, t[0] + s),
+        on_connect=lambda: claims.append(1),
+    )
+    assert rb.connect()
+    full = can.CanOperationError("Transmit buffer full")
+    assert full.error_code is None  # what python-can 4.x raises: no errno to go by
+    fails.extend([full, full, full])
+    assert not rb.send(can.Message(arbitration_id=1))  # 1 try + 2 retries, dropped
+    assert rb.counters["tx_retries_full"] == 2 and rb.counters["tx_dropped_full"] == 1
+    # while it stays full (a drop within FULL_HOLD_S) the next frames get one try each
+    fails.extend([full, full])
+    assert not rb.send(can.Message(arbitration_id=1))
+    assert not rb.send(can.Message(arbitration_id=1))
+    assert rb.counters["tx_retries_full"] == 2 and rb.counters["tx_dropped_full"] == 3
+    assert rb.status(t[0])[0] == 1  # WARN: frames dropped within the last second
+    t[0] += 0.011  # past the hold: retries again
+    fails.append(full)
+    assert rb.send(can.Message(arbitration_id=1))
+    assert rb.counters["tx_retries_full"] == 3
+    assert rb.is_up and len(buses) == 1 and claims == [1]  # no new socket, no new claim
+    assert rb.counters["bus_lost"] == 0 and "shutdown" not in log
+    t[0] += 1.1
+    assert rb.status(t[0])[:2] == (0, "up")
+
+
+class SockBus(FakeBus):
+    """A fake backend with a real kernel socket under it (UDP here: the host has no AF_CAN),
+    like python-can's SocketcanBus (``bus.socket``, ``bus.channel``)."""
+
+    def __init__(self, log: list[str], fail_send: list[BaseException], channel: str) -> None:
+        super().__init__(log, fail_send)
+        self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.socket.bind(("127.0.0.1", 0))
+        self.channel = channel
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self.socket.close()
+
+
+def _flags(root: str, dev: str, up: bool) -> None:
+    os.makedirs(os.path.join(root, dev), exist_ok=True)
+    with open(os.path.join(root, dev, "flags"), "w") as f:
+        f.write("0xc1\n" if up else "0x80\n")  # vcan up: UP|RUNNING|NOARP; down: NOARP
+
+
+def test_link_down_backs_off_and_logs_once(tmp_path: Any, caplog: pytest.LogCaptureFixture) -> None:
+    """SocketCAN binds to an interface that is down and fails only on send: without the link
+    state and a backoff kept until traffic flows, the bridge reconnected ~9 times a second and
+    logged every loss (issue 16). Link down for 10 s: a handful of attempts with growing gaps,
+    no socket opened while down, one line at the loss and one at the recovery, which follows
+    the link coming up at once."""
+    root = str(tmp_path)
+    _flags(root, "vcan0", True)
+    log: list[str] = []
+    t = [0.0]
+    opened: list[float] = []
+    down = can.CanOperationError("Failed to transmit: Network is down", errno.ENETDOWN)
+
+    def factory() -> Any:
+        opened.append(t[0])
+        return SockBus(log, [], "vcan0")
+
+    rb = ResilientBus(
+        factory,
+        backoff_initial=0.1,
+        backoff_max=5.0,
+        clock=lambda: t[0],
+        sleep=lambda s: t.__setitem__(0, t[0] + s),
+        sysfs_net=root,
+    )
+    caplog.set_level(logging.DEBUG, logger="mwm_can_bridge.j1939.bus")
+    assert rb.connect() and rb.netdev == "vcan0"
+    assert rb.send(can.Message(arbitration_id=1))
+    _flags(root, "vcan0", False)
+    bus = rb._bus
+    assert isinstance(bus, SockBus)
+    bus.fail_send.append(down)
+    assert not rb.send(can.Message(arbitration_id=1))  # ENETDOWN: lost
+    t_down = t[0]
+    tries: list[float] = []
+    while t[0] < t_down + 10.0:
+        n = rb.counters["link_down"]
+        rb.recv(0.05)
+        if rb.counters["link_down"] > n:
+            tries.append(round(t[0] - t_down, 3))
+    assert tries == [0.1, 0.3, 0.7, 1.5, 3.1, 6.3]  # 0.1 s doubling, nothing else tried
+    assert len(opened) == 1  # no socket opened while the link is down
+    assert rb.status(t[0])[:2] == (2, "link vcan0 down, waiting for it")
+    _flags(root, "vcan0", True)
+    t_up = t[0]
+    while not rb.is_up and t[0] < t_up + 1.0:
+        rb.recv(0.05)
+    assert rb.is_up and t[0] - t_up <= 0.05  # the next poll: not the 5 s backoff
+    assert rb.send(can.Message(arbitration_id=1))
+    warnings = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+    infos = [r.getMessage() for r in caplog.records if r.levelno == logging.INFO]
+    assert len(warnings) == 1 and warnings[0].startswith("CAN bus lost (Failed to transmit")
+    back = [m for m in infos if m.startswith("CAN bus back after")]
+    assert back == ["CAN bus back after 10.0 s (7 reconnect attempts): fake"]
+    assert rb.counters["bus_lost"] == 1 and rb.counters["connects"] == 2
+    rb.shutdown()
+
+
+def test_bus_failing_at_once_backs_off() -> None:
+    """A bus that opens but fails on the first send (no link state to read, e.g. a backend
+    without sysfs) backs off as well: the backoff resets only once traffic flowed."""
+    t = [0.0]
+    log: list[str] = []
+    down = can.CanOperationError("Failed to transmit: Network is down", errno.ENETDOWN)
+
+    def factory() -> Any:
+        return FakeBus(log, [down])
+
+    rb = ResilientBus(factory, clock=lambda: t[0], sleep=lambda s: t.__setitem__(0, t[0] + s))
+    assert rb.connect()
+    while t[0] < 10.0:
+        rb.send(can.Message(arbitration_id=1))  # the timer thread sends every 10 ms
+        rb.recv(0.01)
+    assert rb.counters["connects"] == 7  # 0, 0.1, 0.3, 0.7, 1.5, 3.1, 6.3 s (was ~90)
+    assert rb.counters["bus_lost"] == 7
+
+
+def test_socket_drops_counts_what_the_kernel_dropped() -> None:
+    """sk_drops read with SO_MEMINFO on a real kernel socket: a UDP socket with a small
+    receive buffer, 2000 datagrams sent, none read; received + dropped = sent."""
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        assert set_receive_buffer(rx, 4096) >= 4096  # the kernel doubles it
+        rx.bind(("127.0.0.1", 0))
+        assert socket_drops(rx) == 0
+        for _ in range(2000):
+            tx.sendto(b"x" * 16, rx.getsockname())
+        rx.setblocking(False)
+        got = 0
+        while True:
+            try:
+                rx.recv(64)
+            except BlockingIOError:
+                break
+            got += 1
+        dropped = socket_drops(rx)
+        assert dropped is not None and dropped > 0
+        assert got + dropped == 2000
+    finally:
+        rx.close()
+        tx.close()
+    assert socket_drops(rx) is None  # closed: nothing to tell
+
+
+def test_kernel_drops_summed_over_reconnections(tmp_path: Any) -> None:
+    root = str(tmp_path)
+    _flags(root, "vcan0", True)
+    t = [0.0]
+    log: list[str] = []
+    buses: list[SockBus] = []
+
+    def factory() -> Any:
+        buses.append(SockBus(log, [], "vcan0"))
+        return buses[-1]
+
+    rb = ResilientBus(
+        factory,
+        rx_buffer_bytes=4096,
+        clock=lambda: t[0],
+        sleep=lambda s: t.__setitem__(0, t[0] + s),
+        sysfs_net=root,
+    )
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+
+        def flood(n: int) -> None:
+            for _ in range(n):
+                tx.sendto(b"x" * 16, buses[-1].socket.getsockname())
+
+        assert rb.connect() and rb.rx_buffer_effective is not None
+        assert rb.kernel_rx_dropped() == 0 and rb.status(t[0])[0] == 0
+        flood(1000)
+        first = rb.kernel_rx_dropped()
+        assert first is not None and first > 0
+        level, text, vals = rb.status(t[0])
+        assert level == 1 and "kernel dropped" in text
+        assert vals["rx_kernel_dropped"] == str(first) and vals["link"] == "up"
+        assert int(vals["rx_buffer_bytes"]) == rb.rx_buffer_effective
+        buses[-1].recv_error = OSError("socket closed")
+        rb.recv(0.01)  # lost: the closed socket's drops are kept
+        t[0] += 1.0
+        assert rb.recv(0.01) is None and rb.is_up and len(buses) == 2
+        assert rb.kernel_rx_dropped() == first
+        flood(1000)
+        second = rb.kernel_rx_dropped()
+        assert second is not None and second > first
+        t[0] += 1.1
+        assert rb.status(t[0])[0] == 0  # no new drop within the last second
+    finally:
+        tx.close()
+        rb.shutdown()
+
+
+def test_hub_bus_has_no_kernel_counters() -> None:
+    rb = ResilientBus(lambda: FakeBus([], []))  # type: ignore[arg-type, return-value]
+    assert rb.connect()
+    _, _, vals = rb.status(0.0)
+    assert vals["rx_kernel_dropped"] == "n/a" and vals["link"] == "n/a"
+    assert netdev_up("lo") is True and netdev_up("no-such-if0") is None
+    assert netdev_up("../lo") is None
+
+
+def _emulated() -> bool:
+    """Inside a software-emulated guest (QEMU TCG, about 11x slower than this machine: the
+    vcan0 runs of shared/tools/vcanvm), where behaviour is judged, not timing."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            return "QEMU Virtual CPU" in f.read()
+    except OSError:
+        return False
+
+
+SLOWDOWN = 12.0 if _emulated() else 1.0  # timing bounds and waits x this
+
+
 # --- bus configurations ----------------------------------------------------------------------
 
 
-def _vcan_available() -> bool:
+def _vcan_missing() -> str:
+    """Why SocketCAN vcan0 cannot be used here ('' when it can)."""
     try:
         bus = can.Bus(interface="socketcan", channel="vcan0")
-    except Exception:
-        return False
+    except Exception as exc:  # no AF_CAN in the kernel, no vcan0 interface, ...
+        return f"SocketCAN vcan0 not available on this machine ({exc})"
     bus.shutdown()
-    return True
+    return ""
 
 
 @pytest.fixture(scope="module")
@@ -148,8 +401,9 @@ BUS_CONFIGS = ["remote", "socketcan"]
 def bus_config(request: pytest.FixtureRequest, hub: CanHub) -> dict[str, str]:
     if request.param == "remote":
         return hub.bus_kwargs()
-    if not _vcan_available():
-        pytest.skip("SocketCAN vcan0 not available on this machine")
+    missing = _vcan_missing()
+    if missing:
+        pytest.skip(missing)
     return {"interface": "socketcan", "channel": "vcan0"}
 
 
@@ -300,7 +554,8 @@ class TestBridgeOnBus:
             t_last = max(t for t, c in b.commands if c.pump_current_a > 0.7)
             t_safe = min(t for t, c in b.commands if t > t_last and c.pump_current_a == 0.0)
             assert t_last < t_exit
-            assert 0.025 < t_safe - t_last < 0.030 + 0.1  # 3 missed 10 ms periods
+            # 3 missed 10 ms periods, + 0.1 s scheduling slack (x 12 in an emulated guest)
+            assert 0.025 < t_safe - t_last < 0.030 + 0.1 * SLOWDOWN
             assert b.bridge.rxcmd["HCMD1"].timeouts >= 1
 
     def test_survives_bus_loss(self, bus_config: dict[str, str], hub: CanHub) -> None:
@@ -312,8 +567,8 @@ class TestBridgeOnBus:
                 assert wait_for(lambda: b.bridge.tx["EEC1"] > 5)
                 own.stop()
                 assert wait_for(lambda: not b.bus.is_up, 3.0)
-                own.start()
-                assert wait_for(lambda: b.bus.is_up, 5.0)
+                own.start(timeout=10.0 * SLOWDOWN)
+                assert wait_for(lambda: b.bus.is_up, 5.0 * SLOWDOWN)
                 assert b.bus.counters["connects"] >= 2
                 peer = can.Bus(**cfg)
                 try:
@@ -321,3 +576,125 @@ class TestBridgeOnBus:
                     assert m is not None  # transmitting again, node not restarted
                 finally:
                     peer.shutdown()
+
+
+# --- what a kernel bus does that the hub does not (vcan0: run in ../shared/tools/vcanvm) ------
+
+
+def _ip(*args: str) -> None:
+    subprocess.run(list(args), check=True, capture_output=True, timeout=10)
+
+
+@pytest.fixture
+def vcan0_admin() -> Iterator[str]:
+    """vcan0, and the right to take it down and to shape it (root, ip, tc); restored after."""
+    missing = _vcan_missing()
+    if missing:
+        pytest.skip(missing)
+    if os.geteuid() != 0 or not all(shutil.which(x) for x in ("ip", "tc")):
+        pytest.skip("taking vcan0 down / adding a qdisc needs root and iproute2 (ip, tc)")
+    try:
+        yield "vcan0"
+    finally:
+        subprocess.run(["tc", "qdisc", "del", "dev", "vcan0", "root"], capture_output=True)
+        subprocess.run(["ip", "link", "set", "vcan0", "up"], capture_output=True)
+
+
+class TestKernelBus:
+    CONFIG = {"interface": "socketcan", "channel": "vcan0"}
+
+    def test_link_down_backs_off(self, vcan0_admin: str, caplog: pytest.LogCaptureFixture) -> None:
+        """ip link set vcan0 down for 10 s: a handful of attempts with growing backoff, one
+        line at the loss, one at the recovery; the engine transmits again after `up`."""
+        caplog.set_level(logging.INFO, logger="mwm_can_bridge.j1939.bus")
+        with BridgeOnBus(self.CONFIG) as b:
+            b.bus.backoff_initial = b.bus._backoff = 0.1
+            b.bus.backoff_max = 5.0
+            assert wait_for(lambda: b.bridge.tx["EEC1"] > 5)
+            c0 = dict(b.bus.counters)
+            _ip("ip", "link", "set", "vcan0", "down")
+            assert wait_for(lambda: not b.bus.is_up, 3.0)
+            t_down = time.monotonic()
+            assert not wait_for(lambda: b.bus.is_up, 10.0)  # stays down for 10 s
+            attempts = (
+                b.bus.counters["connects"]
+                - c0["connects"]
+                + b.bus.counters["connect_failures"]
+                - c0["connect_failures"]
+            )
+            assert 3 <= attempts <= 7, b.bus.counters  # 0.1 s doubling: ~6 in 10 s
+            assert b.bus.counters["link_down"] - c0["link_down"] == attempts
+            assert b.bus.counters["bus_lost"] - c0["bus_lost"] == 1
+            level, text, vals = b.bus.status(time.monotonic())
+            assert level == 2 and text == "link vcan0 down, waiting for it"
+            assert vals["link"] == "down"
+            _ip("ip", "link", "set", "vcan0", "up")
+            t_up = time.monotonic()
+            assert wait_for(lambda: b.bus.is_up, 2.0 * SLOWDOWN)
+            n = b.bridge.tx["EEC1"]
+            assert wait_for(lambda: b.bridge.tx["EEC1"] > n + 5)
+            assert time.monotonic() - t_up < 3.0 * SLOWDOWN and t_up - t_down >= 10.0
+        msgs = [r.getMessage() for r in caplog.records if r.name.endswith("j1939.bus")]
+        lost = [m for m in msgs if m.startswith("CAN bus lost")]
+        back = [m for m in msgs if m.startswith("CAN bus back after")]
+        assert len(lost) == 1 and len(back) == 1, msgs
+        assert not [m for m in msgs if m.startswith("CAN bus connect failed")], msgs
+
+    def test_full_send_buffer_keeps_the_socket(self, vcan0_admin: str) -> None:
+        """A qdisc draining slower than the bridge sends, with room for 1 MB: the socket's
+        send buffer fills (python-can: 'Transmit buffer full', no errno). Frames are dropped
+        and counted; the socket is never re-created nor the addresses claimed again."""
+        with BridgeOnBus(self.CONFIG) as b:
+            assert wait_for(lambda: b.bridge.tx["EEC1"] > 5)
+            claims0 = {n: c.summary()["claims_sent"] for n, c in b.bridge.claimers.items()}
+            _ip(
+                "tc",
+                "qdisc",
+                "add",
+                "dev",
+                "vcan0",
+                "root",
+                "tbf",
+                "rate",
+                "20kbit",
+                "burst",
+                "1600",
+                "limit",
+                "1mb",
+            )
+            assert wait_for(lambda: b.bus.counters["tx_dropped_full"] > 20, 20.0)
+            assert b.bus.status(time.monotonic())[0] == 1  # WARN while it drops
+            assert "Transmit buffer full" in b.bus.last_error
+            assert b.bus.counters["connects"] == 1 and b.bus.counters["bus_lost"] == 0
+            assert b.bus.counters["tx_errors"] == 0
+            claims = {n: c.summary()["claims_sent"] for n, c in b.bridge.claimers.items()}
+            assert claims == claims0
+            _ip("tc", "qdisc", "del", "dev", "vcan0", "root")
+            n = b.bus.counters["tx_ok"]
+            assert wait_for(lambda: b.bus.counters["tx_ok"] > n + 50, 10.0)
+            assert b.bus.counters["connects"] == 1
+
+    def test_kernel_receive_drops_reported(self, vcan0_admin: str) -> None:
+        """A reader that does not keep up: the kernel drops frames once the socket's
+        receive buffer is full; received + dropped = sent, and the diagnostic says so."""
+        rb = ResilientBus(make_bus_factory(**self.CONFIG), rx_buffer_bytes=4096)
+        peer = can.Bus(**self.CONFIG)
+        try:
+            assert rb.connect() and rb.rx_buffer_effective is not None
+            assert rb.kernel_rx_dropped() == 0
+            sent = 0
+            for i in range(600):
+                peer.send(can.Message(arbitration_id=0x18FF0000 | i, data=bytes(8)))
+                sent += 1
+            got = 0
+            while rb.recv(0.2) is not None:
+                got += 1
+            dropped = rb.kernel_rx_dropped()
+            assert dropped is not None and dropped > 0
+            assert got + dropped == sent
+            level, text, vals = rb.status(time.monotonic())
+            assert level == 1 and vals["rx_kernel_dropped"] == str(dropped)
+            assert int(vals["rx_buffer_bytes"]) == rb.rx_buffer_effective < 212992
+        finally:
+            peer.shutdown()
+            rb.shutdown()

@@ -623,10 +623,17 @@ class J1939Bridge:
         bus_counters: dict[str, int] | None = None,
         bus_up: bool = True,
         bus_info: str = "",
+        bus_status: tuple[int, str, dict[str, str]] | None = None,
     ) -> list[DiagItem]:
+        """The bridge's diagnostic items; ``bus_status`` (``ResilientBus.status``: level,
+        message, values) gives the ``can bus`` item, else ``bus_counters`` / ``bus_up``."""
         with self._lock:
             items: list[DiagItem] = []
             bus_vals = {k: str(v) for k, v in (bus_counters or {}).items()}
+            bus_level, bus_text = (0, "up") if bus_up else (2, "bus lost, reconnecting")
+            if bus_status is not None:
+                bus_level, bus_text, status_vals = bus_status
+                bus_vals.update(status_vals)
             load = self.load.load(now)
             bus_vals["bus_load_percent"] = f"{100 * load:.1f}"
             bus_vals["bitrate"] = str(self.cfg.bitrate)
@@ -634,8 +641,8 @@ class J1939Bridge:
             items.append(
                 DiagItem(
                     "can bus",
-                    0 if bus_up else 2,
-                    "up" if bus_up else "bus lost, reconnecting",
+                    bus_level,
+                    bus_text,
                     bus_vals,
                 )
             )
