@@ -223,6 +223,7 @@ def test_link_down_backs_off_and_logs_once(tmp_path: Any, caplog: pytest.LogCapt
         clock=lambda: t[0],
         sleep=lambda s: t.__setitem__(0, t[0] + s),
         sysfs_net=root,
+        socket_families=(socket.AF_INET,),
     )
     caplog.set_level(logging.DEBUG, logger="mwm_can_bridge.j1939.bus")
     assert rb.connect() and rb.netdev == "vcan0"
@@ -321,6 +322,7 @@ def test_kernel_drops_summed_over_reconnections(tmp_path: Any) -> None:
         clock=lambda: t[0],
         sleep=lambda s: t.__setitem__(0, t[0] + s),
         sysfs_net=root,
+        socket_families=(socket.AF_INET,),
     )
     tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -479,6 +481,12 @@ class TestBridgeOnBus:
                 peer.send(can.Message(arbitration_id=0x18FEE511, data=bytes(8)))  # unknown PGN
                 assert wait_for(lambda: b.bridge.dispatcher.errors["bad_dlc"] == 1)
                 assert wait_for(lambda: b.bridge.dispatcher.errors["unknown_pgn"] == 1)
+                # kernel counters only for a kernel CAN socket (the hub's is a TCP one)
+                vals = b.bus.status(time.monotonic())[2]
+                if bus_config["interface"] == "remote":
+                    assert vals["rx_kernel_dropped"] == vals["link"] == "n/a"
+                else:
+                    assert vals["rx_kernel_dropped"] == "0" and vals["link"] == "up"
         finally:
             peer.shutdown()
 

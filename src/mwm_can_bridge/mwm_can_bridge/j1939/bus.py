@@ -100,10 +100,16 @@ def netdev_up(name: str, root: str = SYSFS_NET) -> bool | None:
         return None
 
 
-def kernel_socket(bus: object) -> socket.socket | None:
-    """The kernel socket under a python-can bus (SocketCAN's ``bus.socket``), else None."""
+AF_CAN = getattr(socket, "AF_CAN", 29)
+
+
+def kernel_socket(bus: object, families: tuple[int, ...] = (AF_CAN,)) -> socket.socket | None:
+    """The kernel CAN socket under a python-can bus (SocketCAN's ``bus.socket``), else None
+    (python-can-remote's ``bus.socket`` is its TCP connection to the hub)."""
     sock = getattr(bus, "socket", None)
-    return sock if isinstance(sock, socket.socket) else None
+    if isinstance(sock, socket.socket) and sock.family in families:
+        return sock
+    return None
 
 
 def socket_drops(sock: socket.socket) -> int | None:
@@ -160,7 +166,11 @@ class ResilientBus:
         sleep: Callable[[float], None] = time.sleep,
         on_connect: Callable[[], None] | None = None,
         sysfs_net: str = SYSFS_NET,
+        socket_families: tuple[int, ...] = (AF_CAN,),
     ) -> None:
+        """``sysfs_net`` and ``socket_families`` are where the interface state is read and
+        which kernel sockets count as the bus's (tests use a sysfs tree of their own and a UDP
+        socket where the kernel has no CAN)."""
         self._factory = factory
         self._bus: can.BusABC | None = None
         self._lock = threading.Lock()
@@ -174,6 +184,7 @@ class ResilientBus:
         self._clock = clock
         self._sleep = sleep
         self._sysfs = sysfs_net
+        self._families = socket_families
         self.on_connect = on_connect
         self.channel_info = ""
         self.last_error = ""
@@ -224,7 +235,7 @@ class ResilientBus:
             except Exception as exc:  # any backend error: retry later
                 self._failed_locked(exc)
                 return False
-            sock = kernel_socket(bus)
+            sock = kernel_socket(bus, self._families)
             if sock is not None:
                 dev = str(getattr(bus, "channel", "") or "")
                 if netdev_up(dev, self._sysfs) is not None:
