@@ -368,8 +368,8 @@ def _emulated() -> bool:
     """Inside a software-emulated guest (QEMU TCG, about 11x slower than this machine: the
     vcan0 runs of shared/tools/vcanvm), where behaviour is judged, not timing."""
     try:
-        with open("/proc/cpuinfo") as f:
-            return "QEMU Virtual CPU" in f.read()
+        with open("/proc/cpuinfo") as f:  # TCG's CPU models: "QEMU TCG CPU", "QEMU Virtual CPU"
+            return any(ln.startswith("model name") and "QEMU" in ln for ln in f)
     except OSError:
         return False
 
