@@ -255,6 +255,22 @@ def test_link_down_backs_off_and_logs_once(tmp_path: Any, caplog: pytest.LogCapt
     back = [m for m in infos if m.startswith("CAN bus back after")]
     assert back == ["CAN bus back after 10.0 s (7 reconnect attempts): fake"]
     assert rb.counters["bus_lost"] == 1 and rb.counters["connects"] == 2
+    # the interface removed (ip link del) and added again: the same, no 5 s wait after it
+    shutil.rmtree(os.path.join(root, "vcan0"))
+    bus = rb._bus
+    assert isinstance(bus, SockBus)
+    bus.recv_error = OSError(errno.ENODEV, "No such device")
+    assert rb.recv(0.05) is None and not rb.is_up
+    t_del = t[0]
+    while t[0] < t_del + 10.0:
+        rb.recv(0.05)
+    assert not rb.is_up and len(opened) == 2  # no socket while it does not exist
+    assert rb.status(t[0])[1] == "link vcan0 missing, waiting for it"
+    _flags(root, "vcan0", True)
+    t_add = t[0]
+    rb.recv(0.05)
+    rb.recv(0.05)
+    assert rb.is_up and t[0] - t_add <= 0.05 and len(opened) == 3
     rb.shutdown()
 
 
@@ -604,6 +620,7 @@ def vcan0_admin() -> Iterator[str]:
     try:
         yield "vcan0"
     finally:
+        subprocess.run(["ip", "link", "add", "dev", "vcan0", "type", "vcan"], capture_output=True)
         subprocess.run(["tc", "qdisc", "del", "dev", "vcan0", "root"], capture_output=True)
         subprocess.run(["ip", "link", "set", "vcan0", "up"], capture_output=True)
 
@@ -647,6 +664,28 @@ class TestKernelBus:
         back = [m for m in msgs if m.startswith("CAN bus back after")]
         assert len(lost) == 1 and len(back) == 1, msgs
         assert not [m for m in msgs if m.startswith("CAN bus connect failed")], msgs
+
+    def test_interface_removed_and_added_again(self, vcan0_admin: str) -> None:
+        """ip link del vcan0 for 8 s, then add it again: no socket while it is gone, and the
+        bridge transmits again right after the re-add (not after a backoff of seconds)."""
+        with BridgeOnBus(self.CONFIG) as b:
+            b.bus.backoff_initial = b.bus._backoff = 0.1
+            b.bus.backoff_max = 5.0
+            assert wait_for(lambda: b.bridge.tx["EEC1"] > 5)
+            connects = b.bus.counters["connects"]
+            _ip("ip", "link", "del", "vcan0")
+            assert wait_for(lambda: not b.bus.is_up, 3.0)
+            assert not wait_for(lambda: b.bus.is_up, 8.0)
+            assert b.bus.counters["connects"] == connects
+            assert b.bus.status(time.monotonic())[1] == "link vcan0 missing, waiting for it"
+            _ip("ip", "link", "add", "dev", "vcan0", "type", "vcan")
+            _ip("ip", "link", "set", "vcan0", "up")
+            t_add = time.monotonic()
+            n = b.bridge.tx["EEC1"]
+            assert wait_for(lambda: b.bridge.tx["EEC1"] > n, 5.0 * SLOWDOWN)
+            first_eec1 = time.monotonic() - t_add
+            assert first_eec1 < 1.0 * SLOWDOWN, first_eec1
+            assert b.bus.counters["connects"] == connects + 1
 
     def test_full_send_buffer_keeps_the_socket(self, vcan0_admin: str) -> None:
         """A qdisc draining slower than the bridge sends, with room for 1 MB: the socket's

@@ -12,8 +12,9 @@ away, and counts what the kernel drops.
   frame went out or came in on a new connection, so a bus that opens but fails at once (a
   SocketCAN interface that is down: binding to it succeeds) backs off as well.
 * SocketCAN: the interface's state is read from ``/sys/class/net/<channel>/flags`` (IFF_UP).
-  While it is down no socket is opened (each attempt is counted in ``link_down``), and the
-  moment it is up again the bus is re-created without waiting for the backoff.
+  While it is down or gone (``ip link del``) no socket is opened (each attempt is counted in
+  ``link_down``), and the moment it is up again the bus is re-created without waiting for the
+  backoff.
 * An outage is logged twice: once when it begins, once when traffic flows again (its length and
   the attempts it took); the attempts in between only count.
 * ``on_connect`` is called after every (re)connection, so the owner can restart the address
@@ -227,8 +228,9 @@ class ResilientBus:
                 return True
             if self._outage_since is not None:
                 self._outage_attempts += 1
-            if self.netdev is not None and netdev_up(self.netdev, self._sysfs) is False:
-                self._failed_locked(self._link_down_error(), link=True)
+            problem = self._link_problem()
+            if problem is not None:
+                self._failed_locked(problem, link=True)
                 return False
             try:
                 bus = self._factory()
@@ -240,10 +242,11 @@ class ResilientBus:
                 dev = str(getattr(bus, "channel", "") or "")
                 if netdev_up(dev, self._sysfs) is not None:
                     self.netdev = dev
-                if self.netdev is not None and netdev_up(self.netdev, self._sysfs) is False:
+                problem = self._link_problem()
+                if problem is not None:
                     # binding to an interface that is down succeeds; sending then fails at once
                     _quiet_shutdown(bus)
-                    self._failed_locked(self._link_down_error(), link=True)
+                    self._failed_locked(problem, link=True)
                     return False
                 try:
                     self.rx_buffer_effective = set_receive_buffer(sock, self.rx_buffer_bytes)
@@ -263,8 +266,18 @@ class ResilientBus:
             self.on_connect()
         return True
 
-    def _link_down_error(self) -> OSError:
-        return OSError(errno.ENETDOWN, f"link {self.netdev} is down (ip link set {self.netdev} up)")
+    def _link_problem(self) -> OSError | None:
+        """Why the known SocketCAN interface cannot carry frames now (down, or gone), or
+        None (up, or no interface known)."""
+        dev = self.netdev
+        if dev is None:
+            return None
+        state = netdev_up(dev, self._sysfs)
+        if state is True:
+            return None
+        if state is False:
+            return OSError(errno.ENETDOWN, f"link {dev} is down (ip link set {dev} up)")
+        return OSError(errno.ENODEV, f"interface {dev} does not exist")
 
     def _failed_locked(self, exc: BaseException, link: bool = False) -> None:
         """A connection attempt failed: count it, back off, log it if it opens an outage."""
@@ -319,7 +332,7 @@ class ResilientBus:
             self._bank_drops_locked()
             self.counters["bus_lost"] += 1
             self.last_error = f"bus lost: {exc!r}"
-            if self.netdev is not None and netdev_up(self.netdev, self._sysfs) is False:
+            if self._link_problem() is not None:
                 self._waiting_for_link = True
             self._schedule_retry_locked()
             self._begin_outage_locked(f"CAN bus lost ({exc})")
@@ -378,7 +391,8 @@ class ResilientBus:
         vals["link"] = "n/a" if link is None else ("up" if link else "down")
         if self._bus is None:
             if self._waiting_for_link:
-                return 2, f"link {self.netdev} down, waiting for it", vals
+                what = "down" if link is False else "missing"
+                return 2, f"link {self.netdev} {what}, waiting for it", vals
             return 2, "bus lost, reconnecting", vals
         if self._last_kernel_drop is not None and now - self._last_kernel_drop <= recent:
             return 1, "receive buffer full: the kernel dropped frames (rx_kernel_dropped)", vals
