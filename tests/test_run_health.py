@@ -58,6 +58,20 @@ def test_degraded_with_every_reason() -> None:
     ]
 
 
+def test_frames_the_bridge_lost_at_the_bus_degrade_the_run() -> None:
+    """The `can bus` item: the kernel's receive drops, transmit drops and bus losses summed;
+    on the hub the kernel counter is 'n/a' and counts nothing."""
+    bus = "/can_bridge_node: can bus"
+    h = Health(lockstep=False)
+    h.add(1.0, bus, {"rx_kernel_dropped": "n/a", "tx_dropped_full": "0", "bus_lost": "0"})
+    assert h.figures()["bridge_frames_dropped"] == 0 and h.verdict()["verdict"] == "ok"
+    h.add(2.0, bus, {"rx_kernel_dropped": "40", "tx_dropped_full": "3", "tx_dropped_down": "2"})
+    h.add(2.0, bus.replace("can bus", "receive queue"), {"tx_dropped_full": "100"})  # not it
+    v = h.verdict()
+    assert v["reasons"] == ["bridge frames dropped 45 > 0"]
+    assert Health(lockstep=True).figures()["bridge_frames_dropped"] is None  # no bridge
+
+
 def test_lockstep_judges_gaps_and_timeouts_not_the_clock() -> None:
     h = Health(lockstep=True)
     h.add(0.0, PLANT, plant(0.0, 0))

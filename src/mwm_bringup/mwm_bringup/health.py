@@ -105,6 +105,13 @@ BOUNDS: tuple[Bound, ...] = (
         0,
     ),
     Bound(
+        "bridge_frames_dropped",
+        "CAN frames the bridge lost at the bus (`can bus`: `rx_kernel_dropped`, the kernel's "
+        "receive drops on SocketCAN; `tx_dropped_full`, transmit queue full; `tx_dropped_down`, "
+        "bus lost) and bus losses (`bus_lost`)",
+        0,
+    ),
+    Bound(
         "controller_input_timeouts",
         "operator_input timeouts of the controller (`operator_input_timeout` turning True)",
         0,
@@ -117,6 +124,8 @@ BOUNDS: tuple[Bound, ...] = (
     ),
 )
 _BY_KEY = {b.key: b for b in BOUNDS}
+# the bridge's `can bus` counters summed in bridge_frames_dropped
+_BUS_DROPS = ("rx_kernel_dropped", "tx_dropped_full", "tx_dropped_down", "bus_lost")
 
 
 def _int(values: Mapping[str, str], key: str) -> int:
@@ -172,7 +181,11 @@ class Health:
         pv = plant[-1].values if plant else {}
         lost = 0
         bridge = 0
-        for values in last.values():
+        bus = 0
+        for name, values in last.items():
+            if name.endswith(": can bus"):
+                for k in _BUS_DROPS:
+                    bus += _int(values, k)  # "n/a" (the hub: no kernel counter) counts 0
             for k in values:
                 if k.endswith("_lost") or k.endswith(".lost"):
                     lost += _int(values, k)
@@ -197,6 +210,7 @@ class Health:
             "bridge_command_timeouts": bridge
             if any(n.endswith(": command timeout") for n in last)
             else None,
+            "bridge_frames_dropped": bus if any(n.endswith(": can bus") for n in last) else None,
             "controller_input_timeouts": input_timeouts
             if any(n.endswith(": HST controller") for n in last)
             else None,
