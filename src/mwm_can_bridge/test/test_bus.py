@@ -408,8 +408,11 @@ def _vcan_missing() -> str:
 
 @pytest.fixture(scope="module")
 def hub() -> Iterator[CanHub]:
-    with CanHub() as h:
+    h = CanHub().start(timeout=10.0 * SLOWDOWN)
+    try:
         yield h
+    finally:
+        h.stop()
 
 
 BUS_CONFIGS = ["remote", "socketcan"]
@@ -694,22 +697,11 @@ class TestKernelBus:
         with BridgeOnBus(self.CONFIG) as b:
             assert wait_for(lambda: b.bridge.tx["EEC1"] > 5)
             claims0 = {n: c.summary()["claims_sent"] for n, c in b.bridge.claimers.items()}
-            _ip(
-                "tc",
-                "qdisc",
-                "add",
-                "dev",
-                "vcan0",
-                "root",
-                "tbf",
-                "rate",
-                "20kbit",
-                "burst",
-                "1600",
-                "limit",
-                "1mb",
-            )
-            assert wait_for(lambda: b.bus.counters["tx_dropped_full"] > 20, 20.0)
+            # 1 kbit/s: about 8 frames/s of 16-byte CAN skbs leave the queue, the bridge sends
+            # hundreds (even in an emulated guest); 1 MB of queue: the send buffer fills first
+            tbf = "tc qdisc add dev vcan0 root tbf rate 1kbit burst 1600 limit 1mb"
+            _ip(*tbf.split())
+            assert wait_for(lambda: b.bus.counters["tx_dropped_full"] > 20, 20.0), b.bus.counters
             assert b.bus.status(time.monotonic())[0] == 1  # WARN while it drops
             assert "Transmit buffer full" in b.bus.last_error
             assert b.bus.counters["connects"] == 1 and b.bus.counters["bus_lost"] == 0
