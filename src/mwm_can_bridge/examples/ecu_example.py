@@ -29,6 +29,15 @@ Diagnostics (README "Transport protocol" and "Diagnostics"; DBC messages DM1, DM
 
     python ecu_example.py --interface remote --channel ws://127.0.0.1:54701/ \\
         --dbc mwm_j1939.dbc --profile forward:4,reverse:4,stop:3
+
+The bus: ``--interface`` / ``--channel``; what they leave out comes from python-can's own
+configuration (CAN_INTERFACE / CAN_CHANNEL / CAN_CONFIG environment, ~/.canrc, ...), else
+socketcan and, for socketcan, vcan0; the first output line names it (``BUS socketcan vcan0``).
+
+The loop keeps reading when it falls behind (a slow machine, a slow bus): every pass takes what
+is waiting on the bus (at most ``MAX_DRAIN`` frames, so that a flood cannot stop the sending),
+and a schedule that is late skips the periods it missed instead of sending them in a burst; the
+state lines count them as ``late_periods`` (10 ms TSC1/HCMD1 and 20 ms HCMD2 periods skipped).
 """
 
 from __future__ import annotations
@@ -37,10 +46,81 @@ import argparse
 import json
 import sys
 import time
+from typing import Any, NoReturn
 
 import can
 import cantools
 from cantools import j1939
+
+MAX_DRAIN = 200
+"""Frames taken from the bus per pass of the loop at most (a few ms of decoding), then it sends."""
+
+PHASES = ("forward", "reverse", "stop", "idle", "diag", "dm2", "dm11")
+FAST_PERIOD, SLOW_PERIOD, REPORT_PERIOD = 0.010, 0.020, 0.1  # TSC1+HCMD1, HCMD2, state lines [s]
+
+
+def advance(due: float, period: float, now: float) -> tuple[float, int]:
+    """The next time of a schedule that was ``due`` and is served at ``now`` (>= due): the
+    first ``due + k * period`` after ``now``, and the number of periods skipped (k - 1), so a
+    late loop sends once and not once per missed period."""
+    missed = max(0, int((now - due) // period))
+    due += (missed + 1) * period
+    while due <= now:  # float rounding
+        due += period
+        missed += 1
+    return due, missed
+
+
+def python_can_config() -> dict[str, Any]:
+    """interface and channel as python-can's configuration gives them (``can.rc``, the
+    CAN_INTERFACE / CAN_CHANNEL / CAN_CONFIG environment, then its files such as ~/.canrc: the
+    order of ``can.util.load_config``), without defaults."""
+    try:
+        files = can.util.load_file_config()
+    except Exception:  # noqa: BLE001 - an unreadable file is no configuration
+        files = {}
+    out: dict[str, Any] = {}
+    for cfg in (dict(can.rc), can.util.load_environment_config(), dict(files)):
+        if cfg.get("bustype") and not cfg.get("interface"):
+            cfg["interface"] = cfg["bustype"]  # python-can's legacy key
+        for k in ("interface", "channel"):
+            if k not in out and cfg.get(k) not in (None, ""):
+                out[k] = str(cfg[k])
+    return out
+
+
+def bus_config(interface: str, channel: str) -> tuple[str, str | None]:
+    """The bus: each of interface and channel from the option, else python-can's
+    configuration, else socketcan (and vcan0 for socketcan)."""
+    cfg = python_can_config()
+    interface = interface or cfg.get("interface", "socketcan")
+    chan = channel or cfg.get("channel") or ("vcan0" if interface == "socketcan" else None)
+    from can.interfaces import VALID_INTERFACES
+
+    if interface not in VALID_INTERFACES:
+        where = (
+            "--interface"
+            if "interface" not in cfg
+            else "python-can configuration (CAN_INTERFACE / ~/.canrc): interface"
+        )
+        fail(
+            f"{where} {interface!r}: not a python-can interface (allowed: "
+            f"{', '.join(sorted(VALID_INTERFACES))})"
+        )
+    return interface, chan
+
+
+def fail(message: str) -> NoReturn:
+    """ONE line on stderr, exit code 2 (a usage error: an option, the bus, the DBC)."""
+    print(f"ecu_example.py: {' '.join(message.split())}", file=sys.stderr)
+    sys.exit(2)
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line usage errors (exit 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        fail(f"{message} (ecu_example.py --help lists the options)")
 
 
 def pgn_of(frame_id: int) -> int:
@@ -48,16 +128,31 @@ def pgn_of(frame_id: int) -> int:
 
 
 class Ecu:
-    def __init__(self, args: argparse.Namespace) -> None:
+    """``bus``: a python-can bus to use instead of opening ``--interface`` / ``--channel``."""
+
+    def __init__(self, args: argparse.Namespace, bus: can.BusABC | None = None) -> None:
         self.args = args
-        self.db = cantools.database.load_file(args.dbc)
+        try:
+            self.db = cantools.database.load_file(args.dbc)
+        except (OSError, cantools.database.UnsupportedDatabaseFormatError) as exc:
+            fail(f"--dbc {args.dbc}: cannot load it ({exc})")
         self.by_pgn = {pgn_of(m.frame_id): m for m in self.db.messages}
         self.by_name = {m.name: m for m in self.db.messages}
         self.dm_pgns = {pgn_of(self.by_name[n].frame_id) for n in ("DM1", "DM2")}
         self.diag_addresses = [int(a, 0) for a in args.diag_addresses.split(",") if a]
         self.sa = args.address
         self.name = int(args.name, 0)
-        self.bus = can.Bus(interface=args.interface or None, channel=args.channel or None)
+        if bus is None:
+            interface, channel = bus_config(args.interface, args.channel)
+            self.bus_text = f"{interface} {channel or ''}".strip()
+            try:
+                bus = can.Bus(interface=interface, channel=channel)
+            except Exception as exc:  # noqa: BLE001 - OSError, CanError, ValueError, ImportError
+                fail(f"cannot open the CAN bus {self.bus_text}: {exc}")
+        else:
+            self.bus_text = str(getattr(bus, "channel_info", "given bus"))
+        self.bus = bus
+        self.late_periods = 0  # command periods skipped because the loop was late
         self.latest: dict[str, dict[str, float]] = {}
         self.rx: dict[str, int] = {}
         self.claimed = False
@@ -212,7 +307,17 @@ class Ecu:
                 vals[s.name] = r * s.scale + s.offset
         self.latest[m.name] = vals
 
+    def drain(self) -> int:
+        """Handle what is waiting on the bus now (at most MAX_DRAIN frames); how many."""
+        for n in range(MAX_DRAIN):
+            msg = self.bus.recv(0)
+            if msg is None:
+                return n
+            self.handle(msg)
+        return MAX_DRAIN
+
     def pump(self, until: float) -> None:
+        """Handle frames until ``until`` (returns at once when that is past)."""
         while True:
             left = until - time.monotonic()
             if left <= 0:
@@ -240,12 +345,14 @@ class Ecu:
             "speed_kmh": ccvs.get("WheelBasedVehicleSpeed"),
             "dir_speed_kmh": hst.get("DirectionalVehicleSpeed"),
             "rx": dict(self.rx),
+            "late_periods": self.late_periods,
         }
         print(json.dumps(line), flush=True)
         return line
 
     def run(self) -> int:
         a = self.args
+        print(f"BUS {self.bus_text}", flush=True)
         if not self.claim():
             print("CANNOT_CLAIM", flush=True)
             return 3
@@ -265,8 +372,7 @@ class Ecu:
             edc_b = a.edc_ma if phase == "reverse" else 0.0
             brake = a.brake_nm if phase == "stop" else 0.0
             park_release = 0 if phase == "stop" else 1  # 1 release, 0 apply the park brake
-            while time.monotonic() < end:
-                now = time.monotonic()
+            while (now := time.monotonic()) < end:
                 if now >= next_fast:
                     self.send(
                         "TSC1",
@@ -278,7 +384,8 @@ class Ecu:
                         {"EdcCurrentA": edc_a, "EdcCurrentB": edc_b, "D8Current": a.d8_ma},
                         dest=a.transmission_address,
                     )
-                    next_fast += 0.010
+                    next_fast, missed = advance(next_fast, FAST_PERIOD, now)
+                    self.late_periods += missed
                 if now >= next_slow:
                     self.send(
                         "HCMD2",
@@ -289,10 +396,12 @@ class Ecu:
                             "ParkBrakeReleaseRq": park_release,
                         },
                     )
-                    next_slow += 0.020
+                    next_slow, missed = advance(next_slow, SLOW_PERIOD, now)
+                    self.late_periods += missed
                 if now >= next_report:
                     self.report(phase)
-                    next_report += 0.1
+                    next_report, _ = advance(next_report, REPORT_PERIOD, now)
+                self.drain()  # also when late: the schedule below may be past already
                 self.pump(min(next_fast, next_slow, next_report, end))
             self.report(phase, "phase_end")
         print("DONE", flush=True)
@@ -300,12 +409,28 @@ class Ecu:
         return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--interface", default="socketcan", help="python-can interface")
-    ap.add_argument("--channel", default="vcan0", help="python-can channel")
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    ap = ArgumentParser(prog="ecu_example.py", description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--interface",
+        default="",
+        help="python-can interface (socketcan, remote, ...; default: python-can's "
+        "configuration, CAN_INTERFACE / ~/.canrc, else socketcan)",
+    )
+    ap.add_argument(
+        "--channel",
+        default="",
+        help="CAN channel (vcan0, can0, ws://127.0.0.1:54701/ ...; default: python-can's "
+        "configuration, CAN_CHANNEL / ~/.canrc, else vcan0 for socketcan)",
+    )
     ap.add_argument("--dbc", required=True, help="the DBC file (dbc/mwm_j1939.dbc)")
-    hex_int = lambda s: int(s, 0)  # noqa: E731 - 0x27 or 39
+
+    def hex_int(text: str) -> int:  # 0x27 or 39
+        try:
+            return int(text, 0)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number (0x27 or 39)") from None
+
     ap.add_argument("--address", type=hex_int, default=0x27, help="source address to claim")
     ap.add_argument("--name", default="0x0000820000034027", help="64-bit NAME")
     ap.add_argument("--engine-address", type=hex_int, default=0x00, help="the engine's address")
@@ -315,7 +440,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--profile",
         default="forward:4,reverse:4,stop:3",
-        help="phases PHASE:SECONDS (forward, reverse, stop, idle, diag, dm2, dm11)",
+        help=f"phases PHASE:SECONDS ({', '.join(PHASES)})",
     )
     ap.add_argument("--rpm", type=float, default=1800.0, help="TSC1 requested engine speed")
     ap.add_argument("--edc-ma", type=float, default=750.0, help="EDC current when driving")
@@ -323,7 +448,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--brake-nm", type=float, default=3000.0, help="brake torque per axle, stop")
     ap.add_argument("--diag-addresses", default="0x00,0x03", help="CAs asked in phases dm2 / dm11")
     args = ap.parse_args(argv)
-    return Ecu(args).run()
+    for item in args.profile.split(","):
+        name, _, secs = item.partition(":")
+        try:
+            ok = name in PHASES and float(secs) >= 0
+        except ValueError:
+            ok = False
+        if not ok:
+            ap.error(
+                f"--profile {item!r}: each phase is PHASE:SECONDS, PHASE one of "
+                f"{', '.join(PHASES)}, SECONDS >= 0"
+            )
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    return Ecu(parse_args(argv)).run()
 
 
 if __name__ == "__main__":
