@@ -73,6 +73,7 @@ SENDERS = {
     "HCMD2": 0x27,
 }  # fmt: skip
 DEST = {"TSC1": 0x00, "HCMD1": 0x03, "TC1": 0x03}
+READY_TIMEOUT = 90.0  # s for the bridge to start, claim and match on DDS (a slow guest: ~20 s)
 
 
 def bus_load_table(codec: J1939Codec, bitrate: int) -> None:
@@ -460,14 +461,15 @@ def run_live(codec: J1939Codec, seconds: float, mode: str, where: BenchBus) -> d
                 return pub_cmd.get_subscription_count() > 0
             return got_cmd.is_set()
 
-        end = time.monotonic() + 30
+        end = time.monotonic() + READY_TIMEOUT
         while not ready():
             why = bridge_failure(proc)
             if why:
                 raise BridgeFailed(why)
             if time.monotonic() > end:
                 raise BridgeFailed(
-                    f"the bridge on {where.text()} was not on the bus and on DDS within 30 s "
+                    f"the bridge on {where.text()} was not on the bus and on DDS within "
+                    f"{READY_TIMEOUT:.0f} s "
                     f"(CAs seen on the bus: {sorted(sources_seen)})"
                 )
             time.sleep(0.05)
