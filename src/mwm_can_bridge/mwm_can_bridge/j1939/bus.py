@@ -16,7 +16,8 @@ away, and counts what the kernel drops.
   ``link_down``), and the moment it is up again the bus is re-created without waiting for the
   backoff.
 * An outage is logged twice: once when it begins, once when traffic flows again (its length and
-  the attempts it took); the attempts in between only count.
+  the attempts it took); the attempts in between only count. Failures before the first
+  connection are not logged: the owner reports them (the node fails with one line).
 * ``on_connect`` is called after every (re)connection, so the owner can restart the address
   claim.
 * SocketCAN receive drops: the kernel drops frames silently once a socket's receive buffer is
@@ -295,6 +296,10 @@ class ResilientBus:
         self._backoff = min(self._backoff * 2.0, self.backoff_max)
 
     def _begin_outage_locked(self, what: str) -> None:
+        """Open an outage (logged once) unless one is open; before the first connection the
+        owner reports the failure (the node: one line, exit 2), so nothing is logged."""
+        if self.counters["connects"] == 0:
+            return
         if self._outage_since is None:
             self._outage_since = self._clock()
             self._outage_attempts = 0
