@@ -634,7 +634,7 @@ class TestKernelBus:
     def test_link_down_backs_off(self, vcan0_admin: str, caplog: pytest.LogCaptureFixture) -> None:
         """ip link set vcan0 down for 10 s: a handful of attempts with growing backoff, one
         line at the loss, one at the recovery; the engine transmits again after `up`."""
-        caplog.set_level(logging.INFO, logger="mwm_can_bridge.j1939.bus")
+        caplog.set_level(logging.DEBUG, logger="mwm_can_bridge.j1939.bus")
         with BridgeOnBus(self.CONFIG) as b:
             b.bus.backoff_initial = b.bus._backoff = 0.1
             b.bus.backoff_max = 5.0
@@ -662,11 +662,16 @@ class TestKernelBus:
             n = b.bridge.tx["EEC1"]
             assert wait_for(lambda: b.bridge.tx["EEC1"] > n + 5)
             assert time.monotonic() - t_up < 3.0 * SLOWDOWN and t_up - t_down >= 10.0
-        msgs = [r.getMessage() for r in caplog.records if r.name.endswith("j1939.bus")]
+        records = [r for r in caplog.records if r.name.endswith("j1939.bus")]
+        msgs = [r.getMessage() for r in records if r.levelno >= logging.INFO]
         lost = [m for m in msgs if m.startswith("CAN bus lost")]
         back = [m for m in msgs if m.startswith("CAN bus back after")]
         assert len(lost) == 1 and len(back) == 1, msgs
         assert not [m for m in msgs if m.startswith("CAN bus connect failed")], msgs
+        # the attempts (DEBUG lines only) came at growing intervals
+        tries = [r.created for r in records if r.getMessage().startswith("CAN bus connect failed")]
+        gaps = [b - a for a, b in zip(tries, tries[1:], strict=False)]
+        assert len(gaps) >= 2 and all(g2 > 1.5 * g1 for g1, g2 in zip(gaps, gaps[1:], strict=False))
 
     def test_interface_removed_and_added_again(self, vcan0_admin: str) -> None:
         """ip link del vcan0 for 8 s, then add it again: no socket while it is gone, and the
