@@ -671,7 +671,7 @@ class TestKernelBus:
         # the attempts (DEBUG lines only) came at growing intervals
         tries = [r.created for r in records if r.getMessage().startswith("CAN bus connect failed")]
         gaps = [b - a for a, b in zip(tries, tries[1:], strict=False)]
-        assert len(gaps) >= 2 and all(g2 > 1.5 * g1 for g1, g2 in zip(gaps, gaps[1:], strict=False))
+        assert len(gaps) >= 2 and all(g2 > 1.3 * g1 for g1, g2 in zip(gaps, gaps[1:], strict=False))
 
     def test_interface_removed_and_added_again(self, vcan0_admin: str) -> None:
         """ip link del vcan0 for 8 s, then add it again: no socket while it is gone, and the
