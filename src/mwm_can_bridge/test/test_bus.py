@@ -560,7 +560,7 @@ class TestBridgeOnBus:
                 + ["--profile", "forward:0.6,reverse:0.6,stop:0.4,forward:0.3"],
                 capture_output=True,
                 text=True,
-                timeout=30,
+                timeout=30 * SLOWDOWN,
             )
             t_exit = time.monotonic()
             assert proc.returncode == 0, proc.stderr
