@@ -100,6 +100,23 @@ NODE = Schema(
             read_only=True,
         ),
         Param(
+            "realtime_priority",
+            0,
+            "real time: SCHED_FIFO priority (1-99) of the tick thread; 0 = normal scheduling"
+            " (off); refused without the right: one warning, normal scheduling",
+            lo=0,
+            hi=99,
+            read_only=True,
+        ),
+        Param(
+            "cpu_affinity",
+            -1,
+            "real time: the one CPU the node's process runs on; -1 = every CPU (off)",
+            lo=-1,
+            hi=1023,
+            read_only=True,
+        ),
+        Param(
             "max_catch_up_s",
             0.5,
             "real time: longest wall gap advanced in one tick (the rest dropped)",

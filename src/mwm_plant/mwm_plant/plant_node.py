@@ -19,10 +19,16 @@ tick, so a run stays deterministic) and published in every MachineState.active_f
 fault text is refused with the reason (service response, a warning) and counted
 (diagnostics rejected_faults), never applied in part.
 
-Real-time mode (default): a wall-clock timer at ``rate_hz`` advances the physics by the
-monotonic time elapsed since the last tick (fixed internal step, remainder carried), so the
-machine never drifts from wall time; ticks later than 1.5 periods count as overruns; the
-real-time factor is machine time over wall time.
+Real-time mode (default): a tick thread wakes at absolute deadlines every 1/``rate_hz`` on
+CLOCK_MONOTONIC (``mwm_common.realtime.Deadlines``: no drift, a late wake-up skips the missed
+deadlines, counted as ``deadlines_missed``), advances the physics by the monotonic time elapsed
+since the last tick (fixed internal step, remainder carried), so the machine never drifts from
+wall time, and publishes the state at once; ticks later than 1.5 periods count as overruns; the
+real-time factor is machine time over wall time. The garbage collector runs between ticks
+only (start-up objects frozen). ``realtime_priority`` (SCHED_FIFO for the tick thread) and
+``cpu_affinity`` (the process's CPUs) are off by default; refused (no right), they cost one
+warning line and the node goes on with normal scheduling. The executor thread only hands the
+inputs over (a lock keeps the plant whole between the two threads).
 
 Lockstep mode (``lockstep: true``): deterministic, as fast as the graph allows. For k = 0, 1, ...
 the node publishes /clock = t_k and machine_state stamped t_k, waits for actuator_command
@@ -48,10 +54,14 @@ run time are validated as a set and rejected with the reason when invalid.
 
 from __future__ import annotations
 
+import functools
+import os
 import sys
+import threading
 import time
 from collections import deque
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -67,6 +77,12 @@ from mwm_common.counters import SequenceGaps
 from mwm_common.lockstep import Advance, PlantClock, Publish, Watchdog, ns_of, ns_to_sec_nsec
 from mwm_common.messages import MachineState as MachineStateData
 from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.realtime import (
+    Deadlines,
+    GcBetweenTicks,
+    set_affinity,
+    set_fifo_priority,
+)
 from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import changed_values, declare
 from mwm_interfaces.msg import ActuatorCommand, MachineState, WorkEnvironment
@@ -75,6 +91,20 @@ from mwm_plant.node_params import ENVIRONMENT, NODE, NODE_NAME, PHYSICS, help_te
 from mwm_plant.physics import ParameterError, Plant, load_params, pack
 from mwm_plant.physics.limits import RANGED_FIELDS, clamp_command, overspeed
 from mwm_plant.physics.params import validate
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def serialized(method: F) -> F:
+    """A callback of the executor thread that touches the plant: under the plant lock, so the
+    real-time tick thread never sees it half done (uncontended in lockstep)."""
+
+    @functools.wraps(method)
+    def locked(self: PlantNode, *args: Any, **kwargs: Any) -> Any:
+        with self.plant_lock:
+            return method(self, *args, **kwargs)
+
+    return locked  # type: ignore[return-value]
 
 
 def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
@@ -85,6 +115,7 @@ def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
 class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
+        self.plant_lock = threading.RLock()  # the real-time tick thread vs. the callbacks
         # every parameter checked (names, types, ranges) before the node says anything or
         # starts anything: a bad one is the only line (run_node: exit 2)
         node_values = declare(self, NODE)
@@ -104,6 +135,8 @@ class PlantNode(Node):
         self.lockstep_wait_env = node_values["lockstep_wait_environment"]
         self.lockstep_duration = node_values["lockstep_duration_s"]
         self.max_catch_up = node_values["max_catch_up_s"]
+        self.rt_priority = node_values["realtime_priority"]
+        self.rt_cpu = node_values["cpu_affinity"]
         self.tick = 1.0 / self.rate_hz
 
         self.plant = Plant(values)
@@ -186,8 +219,7 @@ class PlantNode(Node):
         if self.lockstep:
             self.create_timer(0.01, self._lockstep_watch)
         else:
-            self.last_tick = time.monotonic()
-            self.create_timer(self.tick, self._realtime_tick)
+            self._start_realtime()
         self.get_logger().info(
             f"plant_node ready ({'lockstep' if self.lockstep else 'real time'}, "
             f"{self.rate_hz:g} Hz tick)"
@@ -202,6 +234,12 @@ class PlantNode(Node):
                 f" {values['rate_hz']:g}: machine_state is published every tick"
             )
             values["publish_rate_hz"] = values["rate_hz"]
+        cpus = sorted(os.sched_getaffinity(0))
+        if values["cpu_affinity"] >= 0 and values["cpu_affinity"] not in cpus:
+            raise ValueError(
+                f"cpu_affinity: CPU {values['cpu_affinity']} is not available (allowed: -1 ="
+                f" every CPU, or one of {cpus})"
+            )
         return values
 
     # ------------------------------------------------------------------ inputs
@@ -217,6 +255,7 @@ class PlantNode(Node):
     def lockstep_timeouts(self) -> int:
         return self.clock.timeouts
 
+    @serialized
     def _on_command(self, msg: ActuatorCommand) -> None:
         if self.lockstep:
             self._lockstep_advance(self.clock.command(ns_of(msg.header.stamp), msg))
@@ -246,6 +285,7 @@ class PlantNode(Node):
             )
         return True
 
+    @serialized
     def _on_environment(self, msg: WorkEnvironment) -> None:
         if self.lockstep:
             self._lockstep_advance(self.clock.environment(ns_of(msg.header.stamp), msg))
@@ -297,6 +337,7 @@ class PlantNode(Node):
         self.get_logger().info(msg)
         return True, msg
 
+    @serialized
     def _on_inject_fault(
         self, req: InjectFault.Request, resp: InjectFault.Response
     ) -> InjectFault.Response:
@@ -304,6 +345,7 @@ class PlantNode(Node):
         resp.active_faults = self.plant.runtime_faults
         return resp
 
+    @serialized
     def _on_fault_topic(self, msg: String) -> None:
         """inject_fault topic: 'F[;F..]' adds, '-F[;-F..]' clears those, 'clear' clears all."""
         text = msg.data.strip()
@@ -314,6 +356,7 @@ class PlantNode(Node):
         else:
             self._fault_request(text, False, 0.0)
 
+    @serialized
     def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
         self._reset_plant()
         resp.success = True
@@ -329,6 +372,7 @@ class PlantNode(Node):
         self._apply_timeout()
         self.clock.restart()
 
+    @serialized
     def _on_params(self, params: list[Parameter]) -> SetParametersResult:
         """Physics and environment parameters change at run time, checked against the schema
         and validated as a set (the node settings are read-only: rclpy refuses them)."""
@@ -393,6 +437,57 @@ class PlantNode(Node):
         self.ticks += 1
 
     # ------------------------------------------------------------------ real time
+    def _start_realtime(self) -> None:
+        """The tick thread (absolute deadlines), the GC between ticks, the CPU affinity."""
+        if self.rt_cpu >= 0:
+            warning = set_affinity({self.rt_cpu})
+            if warning:
+                self.get_logger().warning(warning)
+        self.deadlines = Deadlines(self.tick)
+        self.gc_ticks = GcBetweenTicks()
+        self.last_tick = self.deadlines.next - self.tick
+        self._rt_stop = threading.Event()
+        self._rt_error: BaseException | None = None
+        # an exception of the tick thread ends the node from the executor thread (loudly)
+        self._rt_failed = self.create_guard_condition(self._raise_realtime_error)
+        self._rt_thread = threading.Thread(
+            target=self._realtime_loop, name="plant-tick", daemon=True
+        )
+        self._rt_thread.start()
+
+    def _realtime_loop(self) -> None:
+        if self.rt_priority:
+            warning = set_fifo_priority(self.rt_priority)
+            if warning:
+                self.get_logger().warning(warning)
+        self.gc_ticks.start()
+        try:
+            while not self._rt_stop.is_set():
+                self.deadlines.wait()
+                if self._rt_stop.is_set():
+                    break
+                with self.plant_lock:
+                    self._realtime_tick()
+                self.gc_ticks.after_tick()
+        except BaseException as exc:  # noqa: BLE001 - handed to the executor thread
+            if self._rt_stop.is_set() or not self.context.ok():
+                return  # shutting down: the publisher's context went away
+            self._rt_error = exc
+            self._rt_failed.trigger()
+        finally:
+            self.gc_ticks.stop()
+
+    def _raise_realtime_error(self) -> None:
+        if self._rt_error is not None:
+            raise self._rt_error
+
+    def destroy_node(self) -> None:
+        stop = getattr(self, "_rt_stop", None)
+        if stop is not None:
+            stop.set()
+            self._rt_thread.join(2.0)
+        super().destroy_node()
+
     def _realtime_tick(self) -> None:
         now = time.monotonic()
         elapsed = now - self.last_tick
@@ -459,6 +554,7 @@ class PlantNode(Node):
         self.pub_state.publish(msg)
         self.states_published += 1
 
+    @serialized
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
         sim = self.plant.time
@@ -529,6 +625,7 @@ class PlantNode(Node):
             "tick_period_max_ms": f"{(per[-1] if per else 0.0) * 1e3:.3f}",
             "real_time_factor": f"{self.rtf:.3f}",
             "overruns": str(self.overruns),
+            "deadlines_missed": str(self.deadlines.missed if not self.lockstep else 0),
             "tick_cost_us": f"{step_us:.1f}",
             "engine_stalled": str(st["engine_stalled"]),
             "relief_valve_open": str(st["relief_valve_open"]),
