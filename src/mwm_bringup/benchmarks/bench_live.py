@@ -69,16 +69,22 @@ def child_state(seconds: float, out: Path) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
-    from mwm_interfaces.msg import MachineState
+    from mwm_interfaces.msg import ActuatorCommand, MachineState
 
     gc.disable()
     rclpy.init()
     node = rclpy.create_node("bench_live_subscriber", namespace=NS)
     times: list[float] = []
+    ratios: list[float] = []
+    commands: list[tuple[float, float]] = []
     diags: list[tuple[float, str, dict[str, str]]] = []
 
-    def on_state(_m: MachineState) -> None:
+    def on_state(m: MachineState) -> None:
         times.append(time.monotonic())
+        ratios.append(m.pump_displacement_ratio)
+
+    def on_command(m: ActuatorCommand) -> None:
+        commands.append((time.monotonic(), m.pump_current_a))
 
     def on_diag(m: DiagnosticArray) -> None:
         now = time.monotonic()
@@ -88,11 +94,14 @@ def child_state(seconds: float, out: Path) -> None:
     qos = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE)
     node.create_subscription(MachineState, "machine_state", on_state, qos)
     node.create_subscription(DiagnosticArray, "diagnostics", on_diag, 50)
+    node.create_subscription(ActuatorCommand, "actuator_command", on_command, qos)
     print("READY", flush=True)
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.1)
-    out.write_text(json.dumps({"times": times, "diags": diags}))
+    out.write_text(
+        json.dumps({"times": times, "ratios": ratios, "commands": commands, "diags": diags})
+    )
     node.destroy_node()
     rclpy.try_shutdown()
 
@@ -107,10 +116,12 @@ def child_bus(seconds: float, out: Path, url: str, dbc: str) -> None:
     codec = J1939Codec(dbc)
     eec1_id = codec.message("EEC1").frame_id(0x00) & 0x03FFFF00  # PGN and destination bits
     hsts1_id = codec.message("HSTS1").frame_id(0x03) & 0x03FFFF00
+    hcmd1_id = codec.message("HCMD1").frame_id(0x27, 0x03) & 0x03FFFF00
     bus = can.Bus(interface="remote", channel=url)
     eec1: list[float] = []
     hsts1: list[tuple[float, float]] = []
     raw: list[tuple[float, bytes]] = []
+    hcmd1: list[tuple[float, bytes]] = []
     print("READY", flush=True)
     end = time.monotonic() + seconds
     try:
@@ -124,6 +135,8 @@ def child_bus(seconds: float, out: Path, url: str, dbc: str) -> None:
                 eec1.append(now)
             elif key == hsts1_id:
                 raw.append((now, bytes(m.data)))
+            elif key == hcmd1_id:
+                hcmd1.append((now, bytes(m.data)))
     finally:
         bus.shutdown()
     for t, data in raw:  # decoded after the run: nothing but time stamps while it runs
@@ -131,7 +144,11 @@ def child_bus(seconds: float, out: Path, url: str, dbc: str) -> None:
         ratio = d.value("PumpDisplacementRatio")
         if ratio is not None:
             hsts1.append((t, ratio))
-    out.write_text(json.dumps({"eec1": eec1, "hsts1": hsts1}))
+    edc = []
+    for t, data in hcmd1:
+        v = codec.decode(hcmd1_id | 0x27, data).value("EdcCurrentA")
+        edc.append((t, (v or 0.0) / 1000.0))
+    out.write_text(json.dumps({"eec1": eec1, "hsts1": hsts1, "hcmd1": edc}))
 
 
 def child_burn(seconds: float) -> None:
@@ -153,8 +170,21 @@ def intervals(times: list[float], t_from: float) -> list[float]:
     return [b - a for a, b in zip(kept, kept[1:], strict=False)]
 
 
+def command_latencies(
+    steps: list[tuple[float, float]], commands: list[tuple[float, float]]
+) -> list[float]:
+    """From each EDC step's HCMD1 to the first actuator_command with the new current."""
+    out: list[float] = []
+    for t_send, direction in steps:
+        for t, current in commands:
+            if t > t_send and (current > 0.3 if direction > 0 else current < 0.05):
+                out.append(t - t_send)
+                break
+    return out
+
+
 def hil_latencies(
-    steps: list[tuple[float, float]], hsts1: list[tuple[float, float]]
+    steps: list[tuple[float, float]], hsts1: list[tuple[float, float]], scale: float = 1.0
 ) -> list[float]:
     """For each (send time, direction +1/-1) of an EDC step: the time to the first HSTS1 frame
     whose pump ratio moved by more than MOVED_PCT in that direction from the last frame before
@@ -167,7 +197,7 @@ def hil_latencies(
             continue
         r0 = before[-1]
         for t, r in hsts1:
-            if t_send < t < t_next and (r - r0) * direction > MOVED_PCT:
+            if t_send < t < t_next and (r - r0) * direction * scale > MOVED_PCT:
                 out.append(t - t_send)
                 break
     return out
@@ -402,7 +432,12 @@ def run(a: argparse.Namespace) -> int:
     bdata = json.loads((tmp / "bus").read_text())
     eec1 = intervals(bdata["eec1"], t_from)
     hsts1 = [(t, r) for t, r in bdata["hsts1"]]
-    lat = hil_latencies([s for s in steps if s[0] >= t_from], hsts1)
+    measured = [s for s in steps if s[0] >= t_from]
+    lat = hil_latencies(measured, hsts1)
+    # where the time goes: HCMD1 -> actuator_command (bridge), -> machine_state (plant)
+    lat_cmd = command_latencies(measured, [(t, c) for t, c in sdata["commands"]])
+    states = list(zip(sdata["times"], [100.0 * r for r in sdata["ratios"]], strict=True))
+    lat_state = hil_latencies(measured, states)
     n_steps = len([s for s in steps if s[0] >= t_from])
 
     health = Health(lockstep=False)
@@ -441,6 +476,17 @@ def run(a: argparse.Namespace) -> int:
         )
     else:
         print(f"  HIL latency HCMD1 -> HSTS1          no step seen ({n_steps} steps)")
+    lat_hub = command_latencies(measured, [(t, c) for t, c in bdata["hcmd1"]])
+    for what, xs in (
+        ("-> a bus peer (hub)", lat_hub),
+        ("-> actuator_command", lat_cmd),
+        ("-> machine_state", lat_state),
+    ):
+        if xs:
+            print(
+                f"    of which HCMD1 {what:20s} p50 {pct(xs, 0.5) * 1e3:5.1f}  p99 "
+                f"{pct(xs, 0.99) * 1e3:5.1f}  max {max(xs) * 1e3:5.1f} ms"
+            )
     print(f"  plant real-time factor              {rtf:.4f} over the run")
     print(f"  plant overruns (> 1.5 ticks)        {overruns} in the run; tick cost {tick_cost} us")
     for k, v in cpu.items():

@@ -31,6 +31,7 @@
     rx_buffer_bytes: 0  # SocketCAN receive buffer asked of the kernel; 0 = its default (rmem_default) [byte]; a whole number in [0, 2.68435e+08]
     poll_period_ms: 0.5  # minimum sleep of the timer thread [ms]; a number in [0.1, 10]
     rx_queue_size: 256  # frames queued; when full the oldest is dropped; a whole number in [8, 100000]
+    realtime_priority: 0  # SCHED_FIFO priority (1-99) of the node's threads; 0 = normal scheduling (off); refused without the right: one warning, normal scheduling; a whole number in [0, 99]
     diagnostics_period: 1.0  # between diagnostics messages [s]; a number in [0.05, 60]
     tx_period_ms:
       EEC1: 10.0  # period of EEC1 [ms]; a number in [1, 10000]

@@ -38,6 +38,7 @@ from mwm_common.diagnostics import OK, WARN, LossReport, Status, topic_counts
 from mwm_common.errors import UserError
 from mwm_common.lockstep import ns_to_sec_nsec
 from mwm_common.node_main import check_declared, counting, one_line, run_node
+from mwm_common.realtime import set_fifo_priority
 from mwm_common.ros_diagnostics import diagnostic_array, publish_diagnostics
 from mwm_common.ros_messages import from_msg, to_msg
 from mwm_common.ros_params import declare
@@ -103,6 +104,10 @@ class CanBridgeNode(Node):
             self.bridge, self.bus, poll_period=st.poll_period, queue_size=st.rx_queue_size
         )
         open_bus_at_start(self.bus, st.interface, st.channel)
+        if st.realtime_priority:  # before the runner: its threads inherit the policy
+            warning = set_fifo_priority(st.realtime_priority)
+            if warning:
+                self.get_logger().warning(warning)
         self.runner.start()
         self.create_timer(st.diagnostics_period, self._publish_diagnostics)
         self._init_dtc_topic()  # DTC hook: the `dtc` topic

@@ -153,6 +153,15 @@ def _schema(m: MachineFacts) -> Schema:
         IntParam(
             "rx_queue_size", 256, "frames queued; when full the oldest is dropped", "", 8, 1e5
         ),
+        IntParam(
+            "realtime_priority",
+            0,
+            "SCHED_FIFO priority (1-99) of the node's threads; 0 = normal scheduling (off); "
+            "refused without the right: one warning, normal scheduling",
+            "",
+            0,
+            99,
+        ),
         Param("diagnostics_period", 1.0, "between diagnostics messages", "s", 0.05, 60.0),
     ]
     for k, v in default_tx_periods().items():
@@ -190,6 +199,7 @@ class NodeSettings:
     rx_queue_size: int
     diagnostics_period: float  # s
     names: dict[str, Name] = field(default_factory=dict)
+    realtime_priority: int = 0  # SCHED_FIFO of every thread; 0 = off
 
 
 def _name(key: str, value: str) -> Name | None:
@@ -295,6 +305,7 @@ def settings_from(values: dict[str, Any]) -> NodeSettings:
         rx_queue_size=v["rx_queue_size"],
         diagnostics_period=v["diagnostics_period"],
         names=names,
+        realtime_priority=v["realtime_priority"],
     )
 
 

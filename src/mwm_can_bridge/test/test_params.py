@@ -28,7 +28,7 @@ def test_yaml_file_is_the_schema() -> None:
     assert text == render_params_yaml(), "drifted: python ros2_ws/gen_docs.py --write"
     values = flatten(find_section(yaml.safe_load(text), "can_bridge_node"))
     assert values == SCHEMA.defaults()
-    assert len(values) == 42 and values["rx_period_ms.HCMD1"] == 10.0
+    assert len(values) == 43 and values["rx_period_ms.HCMD1"] == 10.0
 
 
 def test_readme_table_is_the_schema() -> None:
@@ -38,7 +38,7 @@ def test_readme_table_is_the_schema() -> None:
 
 def test_every_number_has_a_range() -> None:
     numbers = [p for p in SCHEMA if p.kind in ("int", "float")]
-    assert len(numbers) == 8 + 9 + 11 + 4  # integers, doubles, tx and rx periods
+    assert len(numbers) == 9 + 9 + 11 + 4  # integers, doubles, tx and rx periods
     assert all(p.lo is not None and p.hi is not None for p in numbers)
     assert SCHEMA["mode"].choices == ("ecu", "mirror")
 

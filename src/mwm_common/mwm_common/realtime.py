@@ -13,9 +13,11 @@ without timing.
   automatic collector off, and the young generation collected by the loop right after its
   tick's work (the full collections every ``full_every`` ticks), so that a collection never
   lands inside a tick.
-- :func:`set_affinity` (every thread of the process), :func:`set_fifo_priority` (the calling
-  thread): each returns None or ONE warning line when the system refuses (no right to
-  real-time scheduling: EPERM), and the caller goes on without.
+- :func:`set_affinity`, :func:`set_fifo_priority` (every thread of the process): each returns
+  None or ONE warning line when the system refuses (no right to real-time scheduling: EPERM),
+  and the caller goes on without.
+- :func:`short_gil_switch`: a thread that wakes for its deadline waits 0.5 ms at most for the
+  GIL (CPython's default switch interval is 5 ms).
 """
 
 from __future__ import annotations
@@ -28,6 +30,17 @@ import time
 from collections.abc import Callable
 
 MAX_PRIORITY = 99  # SCHED_FIFO priorities on Linux: 1..99
+# s: how long a thread that wants the GIL waits before the running thread must hand it over
+# (CPython's default 5 ms: half a tick of delay for the tick or the transmit thread)
+SWITCH_INTERVAL_S = 0.0005
+
+
+def short_gil_switch(interval: float = SWITCH_INTERVAL_S) -> None:
+    """A waking real-time thread gets the GIL within ``interval`` (not CPython's 5 ms)."""
+    import sys
+
+    env = os.environ.get("MWM_SWITCH_INTERVAL")  # benchmark A/B only (temporary)
+    sys.setswitchinterval(float(env) if env else interval)
 
 
 def grid_start(now: float, period: float, phase: float = 0.0) -> float:
@@ -145,14 +158,22 @@ def set_affinity(
 def set_fifo_priority(
     priority: int,
     setter: Callable[[int, int, object], None] | None = None,
+    threads: Callable[[], list[int]] = _threads,
 ) -> str | None:
-    """SCHED_FIFO at ``priority`` (1..99) for the calling thread; None, or one warning line
-    when refused (EPERM: no CAP_SYS_NICE and no rtprio limit, see the README)."""
+    """SCHED_FIFO at ``priority`` (1..99) for every thread of the process (and the threads it
+    starts later): a real-time thread waiting for the GIL held by a normal thread that the
+    system preempted would gain nothing. None, or one warning line when refused (EPERM: no
+    CAP_SYS_NICE and no rtprio limit, see the README)."""
     if setter is None:
         setter = os.sched_setscheduler  # type: ignore[assignment]
     assert setter is not None
     try:
         setter(0, os.SCHED_FIFO, os.sched_param(priority))
+        for tid in threads():
+            try:
+                setter(tid, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:
+                pass  # a thread that ended meanwhile
     except OSError as exc:
         why = exc.strerror or str(exc)
         hint = (

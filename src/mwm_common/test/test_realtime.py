@@ -134,14 +134,14 @@ def test_refused_priority_is_one_warning_line_and_no_exception() -> None:
     assert text.endswith("running with normal scheduling")
 
 
-def test_granted_priority_is_silent_and_asks_for_fifo() -> None:
+def test_granted_priority_is_silent_and_asks_fifo_for_every_thread() -> None:
     seen: list[tuple[int, int, int]] = []
 
     def grant(pid: int, policy: int, param: os.sched_param) -> None:
         seen.append((pid, policy, param.sched_priority))
 
-    assert set_fifo_priority(30, setter=grant) is None
-    assert seen == [(0, os.SCHED_FIFO, 30)]
+    assert set_fifo_priority(30, setter=grant, threads=lambda: [7, 8]) is None
+    assert seen == [(0, os.SCHED_FIFO, 30), (7, os.SCHED_FIFO, 30), (8, os.SCHED_FIFO, 30)]
 
 
 def test_affinity_for_every_thread_and_its_refusal() -> None:

@@ -102,7 +102,7 @@ NODE = Schema(
         Param(
             "realtime_priority",
             0,
-            "real time: SCHED_FIFO priority (1-99) of the tick thread; 0 = normal scheduling"
+            "real time: SCHED_FIFO priority (1-99) of the node's threads; 0 = normal scheduling"
             " (off); refused without the right: one warning, normal scheduling",
             lo=0,
             hi=99,

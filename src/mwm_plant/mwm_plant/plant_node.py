@@ -25,7 +25,7 @@ deadlines, counted as ``deadlines_missed``), advances the physics by the monoton
 since the last tick (fixed internal step, remainder carried), so the machine never drifts from
 wall time, and publishes the state at once; ticks later than 1.5 periods count as overruns; the
 real-time factor is machine time over wall time. The garbage collector runs between ticks
-only (start-up objects frozen). ``realtime_priority`` (SCHED_FIFO for the tick thread) and
+only (start-up objects frozen). ``realtime_priority`` (SCHED_FIFO for the node's threads) and
 ``cpu_affinity`` (the process's CPUs) are off by default; refused (no right), they cost one
 warning line and the node goes on with normal scheduling. The executor thread only hands the
 inputs over (a lock keeps the plant whole between the two threads).
@@ -82,6 +82,7 @@ from mwm_common.realtime import (
     GcBetweenTicks,
     set_affinity,
     set_fifo_priority,
+    short_gil_switch,
 )
 from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import changed_values, declare
@@ -443,6 +444,11 @@ class PlantNode(Node):
             warning = set_affinity({self.rt_cpu})
             if warning:
                 self.get_logger().warning(warning)
+        short_gil_switch()  # the tick thread waits for the executor's GIL 0.5 ms at most
+        if self.rt_priority:  # every thread: the tick thread needs the executor's GIL too
+            warning = set_fifo_priority(self.rt_priority)
+            if warning:
+                self.get_logger().warning(warning)
         self.deadlines = Deadlines(self.tick)
         self.gc_ticks = GcBetweenTicks()
         self.last_tick = self.deadlines.next - self.tick
@@ -456,10 +462,6 @@ class PlantNode(Node):
         self._rt_thread.start()
 
     def _realtime_loop(self) -> None:
-        if self.rt_priority:
-            warning = set_fifo_priority(self.rt_priority)
-            if warning:
-                self.get_logger().warning(warning)
         self.gc_ticks.start()
         try:
             while not self._rt_stop.is_set():

@@ -75,6 +75,11 @@ class Mode(enum.Enum):
     MIRROR = "mirror"  # controller_node commands the plant: put its commands on the bus
 
 
+# s after each point of the 10 ms tick grid at which the periodic frames start (the plant
+# publishes its state at the grid points: see scheduler.py)
+TX_GRID_PHASE_S = 0.002
+
+
 def default_tx_periods() -> dict[str, float]:
     return {
         "EEC1": 0.010,
@@ -167,7 +172,7 @@ class J1939Bridge:
                 claimer.rng = rng
             self.claimers[node] = claimer
         self._pending_claims: list[ClaimAction] = []
-        self.scheduler = TxScheduler()
+        self.scheduler = TxScheduler(grid_phase=TX_GRID_PHASE_S)
         for node in self.claimers:
             for name in NODE_MESSAGES[node]:
                 if node == ECU and name in ("TSC1", "HCMD1"):

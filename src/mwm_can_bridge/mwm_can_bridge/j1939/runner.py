@@ -28,6 +28,8 @@ from collections.abc import Callable
 
 import can
 
+from mwm_common.realtime import short_gil_switch
+
 from .bridge import DiagItem, J1939Bridge
 from .bus import ResilientBus
 from .ids import PGN_ADDRESS_CLAIMED, PGN_REQUEST
@@ -179,6 +181,7 @@ class BridgeRunner:
         self.bridge.start(self.clock())
 
     def start(self) -> None:
+        short_gil_switch()  # a waking reader / timer thread gets the GIL within 0.5 ms
         self.bus.connect()
         for target, name in (
             (self._read_loop, "j1939-read"),

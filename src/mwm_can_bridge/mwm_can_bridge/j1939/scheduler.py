@@ -1,8 +1,17 @@
-"""Periodic transmit scheduler: one entry per (message, source node) with its own period."""
+"""Periodic transmit scheduler: one entry per (message, source node) with its own period.
+
+On the shared tick grid (``grid_phase`` given): the first transmissions are placed on the
+grid of the shortest period (10 ms: the plant's tick, CLOCK_MONOTONIC multiples of it, see
+``mwm_common.realtime``) ``grid_phase`` after a grid point, the shortest periods first, so
+the frames that carry the machine state leave just after the plant has published it (the
+fresh state, not one a tick old) and their due times never drift (absolute: ``+= period``).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from mwm_common.realtime import grid_start
 
 
 @dataclass
@@ -21,9 +30,10 @@ class TxScheduler:
     """Tells which periodic messages are due. Entries start spread over 1 ms steps so that
     messages with the same period do not all leave in one burst."""
 
-    def __init__(self, stagger: float = 0.001) -> None:
+    def __init__(self, stagger: float = 0.001, grid_phase: float | None = None) -> None:
         self.entries: dict[str, TxEntry] = {}
         self._stagger = stagger
+        self._grid_phase = grid_phase
 
     def add(self, key: str, node: str, period: float) -> None:
         if period <= 0:
@@ -31,8 +41,15 @@ class TxScheduler:
         self.entries[key] = TxEntry(key, node, period)
 
     def start(self, now: float) -> None:
-        for i, e in enumerate(self.entries.values()):
-            e.next_due = now + i * self._stagger
+        """The first due times: ``now`` + i * stagger in the order added, or on the grid."""
+        entries = list(self.entries.values())
+        base = now
+        if self._grid_phase is not None and entries:
+            grid = min(e.period for e in entries)
+            base = grid_start(now, grid, self._grid_phase)
+            entries.sort(key=lambda e: e.period)  # stable: the order added within a period
+        for i, e in enumerate(entries):
+            e.next_due = base + i * self._stagger
 
     def due(self, now: float) -> list[TxEntry]:
         """Entries due at ``now``; their next due time advances by one period."""
