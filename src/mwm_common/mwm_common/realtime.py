@@ -31,7 +31,8 @@ from collections.abc import Callable
 
 MAX_PRIORITY = 99  # SCHED_FIFO priorities on Linux: 1..99
 # s: how long a thread that wants the GIL waits before the running thread must hand it over
-# (CPython's default 5 ms: half a tick of delay for the tick or the transmit thread)
+# (CPython's default 5 ms: half a tick of delay for the tick or the transmit thread;
+# benchmarks/bench_gil.py in mwm_bringup measures both)
 SWITCH_INTERVAL_S = 0.0005
 
 
@@ -39,8 +40,7 @@ def short_gil_switch(interval: float = SWITCH_INTERVAL_S) -> None:
     """A waking real-time thread gets the GIL within ``interval`` (not CPython's 5 ms)."""
     import sys
 
-    env = os.environ.get("MWM_SWITCH_INTERVAL")  # benchmark A/B only (temporary)
-    sys.setswitchinterval(float(env) if env else interval)
+    sys.setswitchinterval(interval)
 
 
 def grid_start(now: float, period: float, phase: float = 0.0) -> float:
