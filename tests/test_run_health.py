@@ -69,6 +69,23 @@ def test_lockstep_judges_gaps_and_timeouts_not_the_clock() -> None:
     assert h.verdict()["reasons"] == ["lockstep timeouts 1 > 0"]
 
 
+def test_a_starved_bridge_timer_is_degraded() -> None:
+    """Periodic frames sent more than a period late (the bridge's `transmit schedule`): 1 % of
+    the states allowed, as for the plant's overruns."""
+    sched = "/can_bridge_node: transmit schedule"
+    h = Health(lockstep=False)
+    h.add(0.0, PLANT, plant(0.0, 0))
+    h.add(0.0, sched, {"tx_late": "0", "tx_lag_ms": "0.1", "tx_lag_max_ms": "0.2"})
+    h.add(10.0, PLANT, plant(10.0, 1000))
+    h.add(10.0, sched, {"tx_late": "10", "tx_lag_ms": "31.0", "tx_lag_max_ms": "31.0"})
+    assert h.verdict()["verdict"] == "ok"  # 10 of 1000 states: at the bound
+    h.add(11.0, PLANT, plant(11.0, 1100))
+    h.add(11.0, sched, {"tx_late": "12", "tx_lag_ms": "45.2", "tx_lag_max_ms": "45.2"})
+    v = h.verdict()
+    assert v["reasons"] == ["bridge tx late 12 > 11 (1 % of the states = 11 of 1100)"]
+    assert Health(lockstep=True).figures()["bridge_tx_late"] is None  # no bridge: not judged
+
+
 def test_the_end_of_the_run_is_no_degradation() -> None:
     """The commanders stop with the run: timeouts in its last END_MARGIN_S do not count."""
     h = Health(lockstep=False)

@@ -105,6 +105,14 @@ BOUNDS: tuple[Bound, ...] = (
         0,
     ),
     Bound(
+        "bridge_tx_late",
+        "periodic CAN frames the bridge sent more than a period late (its timer thread starved; "
+        "`transmit schedule` `tx_late`)",
+        0.01,
+        share=True,
+        lockstep=False,
+    ),
+    Bound(
         "controller_input_timeouts",
         "operator_input timeouts of the controller (`operator_input_timeout` turning True)",
         0,
@@ -172,6 +180,9 @@ class Health:
         pv = plant[-1].values if plant else {}
         lost = 0
         bridge = 0
+        tx_late = sum(
+            _int(v, "tx_late") for n, v in last.items() if n.endswith(": transmit schedule")
+        )
         for values in last.values():
             for k in values:
                 if k.endswith("_lost") or k.endswith(".lost"):
@@ -196,6 +207,9 @@ class Health:
             "lockstep_timeouts": _int(pv, "lockstep_timeouts") if has_plant else None,
             "bridge_command_timeouts": bridge
             if any(n.endswith(": command timeout") for n in last)
+            else None,
+            "bridge_tx_late": tx_late
+            if any(n.endswith(": transmit schedule") for n in last)
             else None,
             "controller_input_timeouts": input_timeouts
             if any(n.endswith(": HST controller") for n in last)

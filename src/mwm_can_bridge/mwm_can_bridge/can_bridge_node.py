@@ -165,6 +165,7 @@ class CanBridgeNode(Node):
             bus_status=self.bus.status(now, self.cfg.recent_window),
         )
         items.append(self.runner.rxq.diag_item(now, self.cfg.recent_window))
+        items.append(self.runner.schedule.diag_item())
         items.append(can_faults_item(self.bridge))
         statuses = []
         for item in items:

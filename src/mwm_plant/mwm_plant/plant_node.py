@@ -449,8 +449,9 @@ class PlantNode(Node):
             warning = set_fifo_priority(self.rt_priority)
             if warning:
                 self.get_logger().warning(warning)
-        self.deadlines = Deadlines(self.tick)
         self.gc_ticks = GcBetweenTicks()
+        self.gc_ticks.start()  # start-up garbage collected and frozen before the first tick
+        self.deadlines = Deadlines(self.tick)
         self.last_tick = self.deadlines.next - self.tick
         self._rt_stop = threading.Event()
         self._rt_error: BaseException | None = None
@@ -462,7 +463,6 @@ class PlantNode(Node):
         self._rt_thread.start()
 
     def _realtime_loop(self) -> None:
-        self.gc_ticks.start()
         try:
             while not self._rt_stop.is_set():
                 self.deadlines.wait()

@@ -33,6 +33,7 @@ from mwm_common.realtime import short_gil_switch
 from .bridge import DiagItem, J1939Bridge
 from .bus import ResilientBus
 from .ids import PGN_ADDRESS_CLAIMED, PGN_REQUEST
+from .scheduler import TxScheduler
 
 LOG = logging.getLogger(__name__)
 
@@ -158,6 +159,30 @@ class RxQueue:
         return DiagItem("receive queue", 1 if overloaded else 0, text, values)
 
 
+class ScheduleReport:
+    """The ``transmit schedule`` diagnostic: WARN when periodic messages fell more than a period
+    behind since the last report (the timer thread starved: ``tx_late``); the latest sending
+    after the due time in the period and since start (``tx_lag_ms``, ``tx_lag_max_ms``)."""
+
+    def __init__(self, scheduler: TxScheduler) -> None:
+        self.scheduler = scheduler
+        self._reported_late = 0
+
+    def diag_item(self) -> DiagItem:
+        s = self.scheduler
+        late = s.late
+        new = late - self._reported_late
+        self._reported_late = late
+        lag, s.period_lag_max = s.period_lag_max, 0.0
+        values = {
+            "tx_late": str(late),
+            "tx_lag_ms": f"{1000 * lag:.1f}",
+            "tx_lag_max_ms": f"{1000 * s.lag_max:.1f}",
+        }
+        text = f"behind: {new} periodic message(s) more than a period late" if new else "on time"
+        return DiagItem("transmit schedule", 1 if new else 0, text, values)
+
+
 class BridgeRunner:
     def __init__(
         self,
@@ -172,6 +197,7 @@ class BridgeRunner:
         self.poll_period = poll_period
         self.clock = clock
         self.rxq = RxQueue(queue_size)
+        self.schedule = ScheduleReport(bridge.scheduler)
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         bus.on_connect = self._on_connect

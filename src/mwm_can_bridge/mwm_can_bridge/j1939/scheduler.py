@@ -34,6 +34,8 @@ class TxScheduler:
         self.entries: dict[str, TxEntry] = {}
         self._stagger = stagger
         self._grid_phase = grid_phase
+        self.lag_max = 0.0  # s: the latest a due message was sent, since start
+        self.period_lag_max = 0.0  # s: the same since the last report (reset by the reader)
 
     def add(self, key: str, node: str, period: float) -> None:
         if period <= 0:
@@ -57,11 +59,21 @@ class TxScheduler:
         for e in self.entries.values():
             if e.next_due <= now:
                 out.append(e)
+                lag = now - e.next_due
+                if lag > self.period_lag_max:
+                    self.period_lag_max = lag
+                    if lag > self.lag_max:
+                        self.lag_max = lag
                 e.next_due += e.period
                 if e.next_due <= now:  # fell behind: resynchronise instead of bursting
                     e.late += 1
                     e.next_due = now + e.period
         return out
+
+    @property
+    def late(self) -> int:
+        """Times a message fell more than a period behind (resynchronised), all entries."""
+        return sum(e.late for e in self.entries.values())
 
     def next_due(self) -> float | None:
         if not self.entries:
