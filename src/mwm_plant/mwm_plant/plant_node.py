@@ -556,7 +556,6 @@ class PlantNode(Node):
         self.pub_state.publish(msg)
         self.states_published += 1
 
-    @serialized
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
         sim = self.plant.time
@@ -564,7 +563,9 @@ class PlantNode(Node):
         if dw > 0:
             self.rtf = (sim - self.rtf_sim0) / dw
         self.rtf_wall0, self.rtf_sim0 = now, sim
-        st = self.plant.state()
+        with self.plant_lock:  # one consistent state; the rest reads counters only
+            st = self.plant.state()
+            over = overspeed(st, self.plant.params)
         ok, warn, error = 0, 1, 2  # DiagnosticStatus levels (bytes in rclpy)
         level = ok
         msgs = []
@@ -611,7 +612,6 @@ class PlantNode(Node):
         if lifted:  # the machine would tip: the 2D body only clips the normal force at 0
             level = max(level, warn)
             msgs.append(f"{' and '.join(lifted)} axle lifted")
-        over = overspeed(st, self.plant.params)
         if over:
             level = error
             msgs.append("overspeed: " + ", ".join(over))
