@@ -1,5 +1,6 @@
 """The real plant_node process with the real-time options: a refused SCHED_FIFO priority is one
-warning line and the node goes on ticking; cpu_affinity binds every thread of the process."""
+warning line and the node goes on ticking; cpu_affinity binds every thread of the process; a
+granted priority (root) puts every thread under SCHED_FIFO."""
 
 from __future__ import annotations
 
@@ -39,7 +40,20 @@ def test_refused_priority_is_one_warning_and_the_node_ticks_on_one_cpu(
     cmd = ["setpriv", "--bounding-set", "-sys_nice", str(exe), "--ros-args"]
     cmd += ["-r", "__ns:=/rt1", "-p", "realtime_priority:=10", "-p", f"cpu_affinity:={cpu}"]
     node = procs.spawn(cmd, name="plant_node/rt1")
+    granted = None
+    if os.geteuid() == 0:  # root has the right: every thread SCHED_FIFO at the priority asked
+        granted = procs.spawn(
+            [str(exe), "--ros-args", "-r", "__ns:=/rt2", "-p", "realtime_priority:=10"],
+            name="plant_node/rt2",
+        )
     node.wait_for_line("ready", timeout=60)
+    if granted is not None:
+        granted.wait_for_line("ready", timeout=60)
+        tasks = list(Path(f"/proc/{granted.pid}/task").iterdir())
+        assert {os.sched_getscheduler(int(t.name)) for t in tasks} == {os.SCHED_FIFO}
+        assert {os.sched_getparam(int(t.name)).sched_priority for t in tasks} == {10}
+        assert not [ln for ln in granted.lines if "refused" in ln]
+        granted.stop()
     with RosProbe(int(ros_env["ROS_DOMAIN_ID"]), ns="/rt1") as probe:
         probe.wait_for(lambda: len(probe.states) >= 50, timeout=30)  # ticking: 100 Hz
         t = [s.sim_time for s in probe.states[-50:]]
