@@ -414,6 +414,8 @@ def run(a: argparse.Namespace) -> int:
         for name in ("bare loop", "subscriber", "bus peer"):
             procs[name].wait(30)
         steps = ecu.steps
+        died = {k: procs[k].poll() for k in ("plant_node", "can_bridge_node")}
+        died = {k: c for k, c in died.items() if c is not None}
     finally:
         for p in procs.values():
             if p.poll() is None:
@@ -425,6 +427,10 @@ def run(a: argparse.Namespace) -> int:
                 p.kill()
         hub.stop()
 
+    if died:  # a node that fails fails the run: no figures of a graph that was not there
+        for k, c in died.items():
+            print(f"bench_live: {k} exited with code {c} during the run", file=sys.stderr)
+        return 1
     t_from = t_start + WARMUP_S
     bare = intervals(json.loads((tmp / "bare").read_text())["times"], t_from)
     sdata = json.loads((tmp / "state").read_text())
