@@ -13,7 +13,8 @@ can_bridge_node (ECU mode) and, each in its own process as an outsider would mea
 * a bare Python sleep loop at 100 Hz (absolute targets): the baseline, in the same run.
 
 This process is the ECU: TSC1 and HCMD1 every 10 ms, HCMD2 every 20 ms (park brake released),
-the EDC A current stepped between 0 and 600 mA every 0.5 s. Printed: the inter-arrival times of
+the EDC A current stepped between 0 and 600 mA every 0.5 s, each step at a random phase of the
+tick. Printed: the inter-arrival times of
 ``machine_state`` and EEC1 (p50/p99/max, and their error from the nominal period) beside the
 bare loop's; the HIL latency from the HCMD1 frame with a new EDC current to the first HSTS1 frame
 whose PumpDisplacementRatio moved towards it (p50/p99/max, in plant ticks of 10 ms); the
@@ -30,6 +31,7 @@ import gc
 import json
 import math
 import os
+import random
 import subprocess
 import sys
 import tempfile
@@ -39,6 +41,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(REPO / "tests"))
+
+from mwm_common.realtime import set_fifo_priority  # noqa: E402
 
 NS = "/bench_live"
 PERIOD = 0.010  # s: the plant's tick and the bare loop's period
@@ -242,6 +246,7 @@ class Ecu:
         self.bus = can.Bus(interface="remote", channel=url)
         self.steps: list[tuple[float, float]] = []  # (send time of the new current, +1/-1)
         self.edc_ma = 0.0
+        self.rng = random.Random(14)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -270,6 +275,9 @@ class Ecu:
                 new = 0.0 if self.edc_ma else EDC_HIGH_MA
                 next_step += EDC_STEP_S
             if new is not None:
+                # the new current at a random phase of the plant's tick (an ECU's own clock):
+                # else every step of a run would meet the plant and HSTS1 at the same phase
+                time.sleep(self.rng.uniform(0.0, 0.9 * PERIOD))
                 self.steps.append((time.monotonic(), 1.0 if new > self.edc_ma else -1.0))
                 self.edc_ma = new
             self._send(
@@ -308,11 +316,23 @@ def main() -> int:
     ap.add_argument("--burn", action="store_true", help="a second process burns one core")
     ap.add_argument("--plant-param", action="append", default=[], metavar="KEY:=VALUE")
     ap.add_argument("--bridge-param", action="append", default=[], metavar="KEY:=VALUE")
+    ap.add_argument(
+        "--rt",
+        type=int,
+        default=0,
+        metavar="PRIO",
+        help="SCHED_FIFO at PRIO for everything: both nodes (realtime_priority), the hub, the "
+        "ECU, the measuring processes and the bare loop (a fair baseline); needs the right",
+    )
     ap.add_argument("--child", choices=("bare", "state", "bus", "burn"), help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--url", help=argparse.SUPPRESS)
     ap.add_argument("--dbc", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.child and a.rt:
+        warning = set_fifo_priority(a.rt)
+        if warning:
+            print(f"bench_live --child {a.child}: {warning}", file=sys.stderr)
     if a.child == "bare":
         child_bare(a.seconds, a.out)
         return 0
@@ -342,6 +362,14 @@ def run(a: argparse.Namespace) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_live_"))
     procs: dict[str, subprocess.Popen[bytes]] = {}
     me = [sys.executable, str(Path(__file__).resolve())]
+    if a.rt:
+        me += ["--rt", str(a.rt)]
+        a.plant_param = [*a.plant_param, f"realtime_priority:={a.rt}"]
+        a.bridge_param = [*a.bridge_param, f"realtime_priority:={a.rt}"]
+        warning = set_fifo_priority(a.rt)  # this process: the ECU (its thread inherits it)
+        if warning:
+            print(f"bench_live: {warning}", file=sys.stderr)
+            return 2
 
     def spawn(name: str, cmd: list[str], pipe: bool = False) -> subprocess.Popen[bytes]:
         p = subprocess.Popen(
@@ -365,6 +393,9 @@ def run(a: argparse.Namespace) -> int:
         raise TimeoutError(text)
 
     hub = CanHub().start()
+    if a.rt and hub.proc is not None:
+        for tid in os.listdir(f"/proc/{hub.proc.pid}/task"):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(a.rt))
     ecu: Ecu | None = None
     try:
         ros = ["--ros-args", "-r", f"__ns:={NS}"]
@@ -464,6 +495,7 @@ def run(a: argparse.Namespace) -> int:
     print(
         f"live graph (plant_node + can_bridge_node on a CanHub, this process the ECU), "
         f"{a.seconds:.0f} s{' with a second process burning one core' if a.burn else ''}"
+        f"{f'; SCHED_FIFO {a.rt} for every process but the burner' if a.rt else ''}"
     )
     print(
         f"  load before the run: {load:.2f} (1 min){', a QEMU guest running' if qemu else ''}; "
