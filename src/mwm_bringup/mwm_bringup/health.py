@@ -112,6 +112,14 @@ BOUNDS: tuple[Bound, ...] = (
         0,
     ),
     Bound(
+        "bridge_tx_late",
+        "periodic CAN frames the bridge sent more than a period late (its timer thread starved; "
+        "`transmit schedule` `tx_late`)",
+        0.01,
+        share=True,
+        lockstep=False,
+    ),
+    Bound(
         "controller_input_timeouts",
         "operator_input timeouts of the controller (`operator_input_timeout` turning True)",
         0,
@@ -181,6 +189,9 @@ class Health:
         pv = plant[-1].values if plant else {}
         lost = 0
         bridge = 0
+        tx_late = sum(
+            _int(v, "tx_late") for n, v in last.items() if n.endswith(": transmit schedule")
+        )
         bus = 0
         for name, values in last.items():
             if name.endswith(": can bus"):
@@ -211,6 +222,9 @@ class Health:
             if any(n.endswith(": command timeout") for n in last)
             else None,
             "bridge_frames_dropped": bus if any(n.endswith(": can bus") for n in last) else None,
+            "bridge_tx_late": tx_late
+            if any(n.endswith(": transmit schedule") for n in last)
+            else None,
             "controller_input_timeouts": input_timeouts
             if any(n.endswith(": HST controller") for n in last)
             else None,
