@@ -5,7 +5,8 @@ ECU mode with controller:=can), the scenario driver and the recorder. The node l
 parameter come from mwm_bringup.graph, the same description `mwm-graph` starts as processes.
 
 Arguments: namespace, scenario ('none' or '' = no driver), drive_mode (normal | optimal | '' =
-scenario's), lockstep (true: deterministic sim time; false: real time), controller (node | can |
+scenario's), lockstep (true: deterministic sim time; false: real time), compose (true: plant,
+controller and driver in one process, lockstep only: mwm_bringup.compose), controller (node | can |
 loop; can and loop need lockstep:=false), plant_params, controller_params, can_params (parameter
 files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel, can_bitrate
 (the bridges' bus; '' = --can-params file, else python-can's configuration, else the bridge's
@@ -26,6 +27,7 @@ from launch_ros.actions import Node
 
 from mwm_bringup.canbus import resolve_can_bus
 from mwm_bringup.graph import (
+    COMPOSED,
     GraphConfig,
     LockstepRefused,
     graph_nodes,
@@ -39,6 +41,10 @@ ARGS = {
     "scenario": ("mode_b", "scenario name or file; 'none' (or '') = no driver"),
     "drive_mode": ("", "normal | optimal | '' (as the scenario says)"),
     "lockstep": ("true", "true: deterministic sim-time lockstep; false: real time"),
+    "compose": (
+        "false",
+        "true: plant, controller and driver in one process with one executor (lockstep only)",
+    ),
     "controller": (
         "node",
         "node: controller_node; can: CAN bridge, an ECU on the bus drives; loop: controller_node "
@@ -74,6 +80,7 @@ def _nodes(context, *_args, **_kwargs):
             can_params=v["can_params"],
             record=v["record"],
             summary_file=v["summary_file"],
+            compose=v["compose"].lower() in ("true", "1", "yes"),
         )
     except LockstepRefused:
         raise RuntimeError(LOCKSTEP_REFUSAL.format(c=v["controller"])) from None
@@ -95,11 +102,14 @@ def _nodes(context, *_args, **_kwargs):
         cfg = bus.configure(cfg, port)
     actions = []
     for spec in graph_nodes(cfg):
+        # the composed process gives each of its nodes its name and namespace itself: no
+        # process-wide --ros-args after them
+        one = spec.name != COMPOSED
         node = Node(
             package=spec.package,
             executable=spec.executable,
-            name=spec.name,
-            namespace=cfg.namespace or None,
+            name=spec.name if one else None,
+            namespace=(cfg.namespace or None) if one else None,
             parameters=[*spec.param_files, spec.parameters] if spec.ros else None,
             remappings=[*remappings(cfg.namespace), *spec.remaps] if spec.ros else None,
             arguments=list(spec.args) or None,
@@ -108,7 +118,8 @@ def _nodes(context, *_args, **_kwargs):
         actions.append(node)
         # the driver's exit ends the run; any other node's exit (a crash, a bad parameter) too,
         # as in mwm-graph: a graph without its plant or controller must not run on silently
-        reason = "scenario done" if spec.name == "driver_node" else f"{spec.name} exited"
+        finisher = spec.name == "driver_node" or (spec.name == COMPOSED and cfg.driver)
+        reason = "scenario done" if finisher else f"{spec.name} exited"
         actions.append(
             RegisterEventHandler(
                 OnProcessExit(

@@ -18,6 +18,9 @@ DRIVE_MODES = ("normal", "optimal")
 CONTROLLERS = ("node", "can", "loop")
 NO_SCENARIO = ("", "none")  # no driver: '' (as before) or 'none' (ros2launch rejects '')
 HUB_NODE = "can_hub"
+# compose: plant, controller and driver in one process (mwm_bringup.compose), under this name
+COMPOSED = "composition"
+COMPOSED_NODES = ("plant_node", "controller_node", "driver_node")
 # --controller loop: controller_node's command goes to this topic, a bridge in mirror mode puts
 # it on the bus (TSC1/HCMD1/HCMD2/TC1) and the bridge in ECU mode turns it back into the
 # plant's actuator_command
@@ -145,6 +148,8 @@ class GraphConfig:
     can_channel: str = ""
     can_bitrate: int = 0
     can_hub_port: int = 0  # > 0: start the user-space CAN hub on this loopback port
+    # lockstep only: plant, controller and driver in one process with one executor
+    compose: bool = False
 
     def __post_init__(self) -> None:
         problem = namespace_problem(self.namespace)
@@ -159,6 +164,11 @@ class GraphConfig:
         if self.on_bus and self.lockstep:
             raise LockstepRefused(
                 f"controller {self.controller} (an ECU on the CAN bus) runs in real time only"
+            )
+        if self.compose and not self.lockstep:
+            raise ValueError(
+                "compose runs the lockstep only (one process, one executor); in real time each "
+                "node runs in its own process"
             )
 
     @property
@@ -262,4 +272,19 @@ def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
         nodes.append(
             NodeSpec("mwm_bringup", "recorder_node", "recorder_node", {**sim, "output": cfg.record})
         )
-    return nodes
+    return composed(nodes, cfg.namespace) if cfg.compose else nodes
+
+
+def composed(nodes: list[NodeSpec], namespace: str) -> list[NodeSpec]:
+    """The plant, controller and driver of ``nodes`` as one `COMPOSED` process
+    (``mwm_bringup/composition --node PKG/EXE --ros-args ...``, each with its own arguments),
+    in the place of the plant; the other nodes as they are."""
+    inner = [s for s in nodes if s.name in COMPOSED_NODES]
+    args: list[str] = []
+    for s in inner:
+        args += ["--node", f"{s.package}/{s.executable}", *s.ros_args(namespace)]
+    spec = NodeSpec("mwm_bringup", COMPOSED, COMPOSED, args=tuple(args), ros=False)
+    out = [s for s in nodes if s.name not in COMPOSED_NODES]
+    at = next((i for i, s in enumerate(nodes) if s.name == "plant_node"), 0)
+    out.insert(min(at, len(out)), spec)
+    return out

@@ -1,6 +1,7 @@
 """`mwm-graph`: start the node graph of ``launch/mwm_graph.launch.py`` as processes.
 
     mwm-graph [--scenario mode_b|none|FILE] [--drive-mode normal|optimal] [--real-time]
+              [--compose]
               [--namespace /m1] [--record DIR] [--plant-params F] [--controller-params F]
               [--controller node|can|loop] [--can-params F] [--can-interface I]
               [--can-channel C] [--can-bitrate B] [--can-hub [PORT]] [--ecu CMD]
@@ -8,6 +9,8 @@
 
 The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.launch.py``
 (see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With
+``--compose`` (lockstep only) the plant, controller and driver run in one process with one
+executor (:mod:`mwm_bringup.compose`), the other nodes as before. With
 ``--namespace /m2`` every node's /clock is remapped to /m2/clock: lockstep machines in two
 namespaces of one domain keep their own clocks. With a scenario
 it runs until the scenario driver exits (the working cycle is done), then stops the other nodes
@@ -63,6 +66,7 @@ from mwm_common.shutdown import (
 )
 
 from .graph import (
+    COMPOSED,
     CONTROLLERS,
     HUB_NODE,
     GraphConfig,
@@ -237,7 +241,7 @@ def run_graph(
     try:
         # hub, recorder and plant first so that nothing is missed; the plant waits for its
         # subscribers in lockstep mode anyway
-        rank = {HUB_NODE: -1, "recorder_node": 0, "plant_node": 1}
+        rank = {HUB_NODE: -1, "recorder_node": 0, "plant_node": 1, COMPOSED: 1}
         order = sorted(specs, key=lambda s: rank.get(s.name, 2))
         for spec in order:
             try:
@@ -265,7 +269,9 @@ def run_graph(
                 time.sleep(0.05)
             procs.append(ecu_process(ecu_command, cfg, log_dir))
             started(ECU_NAME, repr(ecu_command))
-        driver = next((p for p in procs if p.name == "driver_node"), None)
+        # the driver's process: its own, or the composed one it runs in (--compose)
+        drivers = ("driver_node", COMPOSED) if cfg.driver else ("driver_node",)
+        driver = next((p for p in procs if p.name in drivers), None)
         ecu = next((p for p in procs if p.name == ECU_NAME), None)
         finisher = driver or ecu
         if driver is None:
@@ -348,6 +354,11 @@ def _argument_problem(a: Any) -> str:
         return f"--duration must be >= 0 s (0: no limit), got {a.duration:g}"
     if a.timeout <= 0:
         return f"--timeout must be > 0 s, got {a.timeout:g}"
+    if a.compose and a.real_time:
+        return (
+            "--compose runs the lockstep only (plant, controller and driver in one process); "
+            "drop --real-time, or --compose"
+        )
     if a.analyze and not a.record:
         return "--analyze needs --record DIR (it analyses that recording)"
     if a.out and not a.analyze:
@@ -383,6 +394,12 @@ def main(argv: list[str] | None = None) -> int:
         "--real-time",
         action="store_true",
         help="wall-clock real time instead of the deterministic lockstep",
+    )
+    ap.add_argument(
+        "--compose",
+        action="store_true",
+        help="lockstep: plant, controller and driver in one process with one executor "
+        "(mwm_bringup/composition; several times faster)",
     )
     ap.add_argument(
         "--namespace",
@@ -469,6 +486,7 @@ def main(argv: list[str] | None = None) -> int:
             can_params=a.can_params,
             record=a.record,
             summary_file=a.summary_file,
+            compose=a.compose,
         )
     except LockstepRefused:
         print(f"mwm-graph: {LOCKSTEP_REFUSAL.format(c=a.controller)}", file=sys.stderr)

@@ -152,3 +152,34 @@ def test_loop_graph_puts_the_controller_on_the_bus() -> None:
 def test_an_ecu_on_the_bus_refuses_lockstep(controller: str) -> None:
     with pytest.raises(LockstepRefused):
         GraphConfig(controller=controller, lockstep=True)
+
+
+def test_compose_puts_plant_controller_and_driver_in_one_process() -> None:
+    from mwm_bringup.compose import parse
+
+    cfg = GraphConfig(namespace="/m3", record="/tmp/x", compose=True)
+    specs = graph_nodes(cfg)
+    assert [s.name for s in specs] == ["composition", "recorder_node"]
+    comp = specs[0]
+    assert (comp.package, comp.executable, comp.ros) == ("mwm_bringup", "composition", False)
+    executor, parts = parse(comp.ros_args("/m3"))
+    assert executor == "events"
+    alone = {s.name: s for s in graph_nodes(GraphConfig(namespace="/m3", record="/tmp/x"))}
+    # each node gets exactly the arguments it gets as a process of its own
+    assert [(p.target, p.node_name) for p in parts] == [
+        ("mwm_plant/plant_node", "plant_node"),
+        ("mwm_hst_controller/controller_node", "controller_node"),
+        ("mwm_cycles/driver_node", "driver_node"),
+    ]
+    for p in parts:
+        assert list(p.args) == alone[p.node_name].ros_args("/m3")
+    # the plant still waits for 3 subscribers of machine_state: controller, driver, recorder
+    assert "lockstep_min_subscribers:=3" in parts[0].args
+    # without a driver: plant and controller
+    names = [
+        p.node_name
+        for p in parse(graph_nodes(GraphConfig(scenario="none", compose=True))[0].args)[1]
+    ]
+    assert names == ["plant_node", "controller_node"]
+    with pytest.raises(ValueError, match="lockstep only"):
+        GraphConfig(compose=True, lockstep=False)

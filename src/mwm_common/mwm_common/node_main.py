@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import re
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import rclpy
@@ -108,6 +108,25 @@ def run_node(
 ) -> int:
     """Initialise rclpy, build the node, spin it until shutdown; return the exit code.
     ``help_text``: printed for ``-h`` / ``--help`` (before any ``--ros-args``), exit 0."""
+    return run_nodes(
+        name,
+        lambda: iter([make_node()]),
+        args,
+        lambda nodes: (spin or rclpy.spin)(nodes[0]),
+        help_text,
+    )
+
+
+def run_nodes(
+    name: str,
+    make_nodes: Callable[[], Iterator[Node]],
+    args: list[str] | None = None,
+    spin: Callable[[list[Node]], None] | None = None,
+    help_text: Callable[[], str] | None = None,
+) -> int:
+    """`run_node` for several nodes in one process (``mwm_bringup.compose``): ``make_nodes``
+    yields them one by one (each checked for undeclared parameters as it comes; those built
+    are destroyed whatever happens), ``spin`` spins the list."""
     if help_text is not None and wants_help(args):
         print(help_text(), end="")
         return 0
@@ -123,7 +142,7 @@ def run_node(
     except RuntimeError as exc:  # RCLError: e.g. a parameter file that does not parse
         print(f"{name}: {init_error_text(exc)}", file=sys.stderr)
         return EXIT_USER_ERROR
-    node: Node | None = None
+    nodes: list[Node] = []
     code = 0
     try:
         # made now: rclpy.spin() / spin_once() would make it on first use, and fail noisily
@@ -131,15 +150,18 @@ def run_node(
         rclpy.get_global_executor()
         try:
             if not stopping():
-                node = make_node()
-                check_declared(node)
+                for node in make_nodes():
+                    nodes.append(node)
+                    check_declared(node)
+                    if stopping():
+                        break
         except (ValueError, OSError, ParameterException) as exc:
             if stopping():  # the context went down under the constructor: not the user's
                 raise ExternalShutdownException() from exc
             # while the node is built these are the user's: a bad value, a missing file
             raise UserError(one_line(exc)) from exc
-        if node is not None and not stopping():
-            (spin or rclpy.spin)(node)
+        if nodes and not stopping():
+            (spin or (lambda ns: rclpy.spin(ns[0])))(nodes)
     except UserError as exc:
         print(f"{name}: {one_line(exc)}", file=sys.stderr)
         code = EXIT_USER_ERROR
@@ -153,7 +175,7 @@ def run_node(
         if not stopping():
             raise
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             try:
                 node.destroy_node()
             except (KeyboardInterrupt, ExternalShutdownException, RuntimeError):
@@ -176,11 +198,22 @@ def one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
+_MESSAGE_INFO = [True]  # False: one-argument callbacks (set_message_info)
+
+
+def set_message_info(on: bool) -> None:
+    """Whether `counting` makes two-argument callbacks (message info: sequence numbers, the
+    default) or one-argument ones, for an executor that passes no message info (rclpy 7.1's
+    EventsExecutor fails on a two-argument callback): then only the received messages are
+    counted, never a loss. Set before the nodes are built."""
+    _MESSAGE_INFO[0] = bool(on)
+
+
 def counting(
     gaps: SequenceGaps,
     callback: Callable[[Any], None],
     publishers: Callable[[], int] = lambda: 1,
-) -> Callable[[Any, Any], None]:
+) -> Callable[..., None]:
     """A two-argument subscription callback that books each message's publication sequence number
     in ``gaps`` (messages lost in DDS queues under a flood) and then calls ``callback(msg)``.
     ``publishers``: the topic's publisher count (e.g. ``lambda: sub.get_publisher_count()``)."""
@@ -190,4 +223,8 @@ def counting(
         gaps.add(seq, publishers())
         callback(msg)
 
-    return on_message
+    def on_message_only(msg: Any) -> None:
+        gaps.add(None, publishers())
+        callback(msg)
+
+    return on_message if _MESSAGE_INFO[0] else on_message_only

@@ -56,5 +56,8 @@ def main() -> int:
         )
         return 2
     # for a node run_tool only keeps what it prints on stdout quiet when the reader left
-    # (plant_node --help | head); its user errors and signals are run_node's
-    return run_tool(name, found[0].load())
+    # (plant_node --help | head); its user errors and signals are run_node's; profiled with
+    # MWM_PROFILE_DIR set (mwm_common.profiling), imports included
+    from .profiling import run_profiled
+
+    return run_profiled(name, lambda: run_tool(name, found[0].load()))

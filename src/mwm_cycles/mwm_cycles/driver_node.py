@@ -52,7 +52,7 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -93,8 +93,8 @@ def load_driver_scenario(name: str, drive_mode: str, scenario_set: str) -> Scena
 
 
 class DriverNode(Node):
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME)
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # kwargs: rclpy's (a composed process's cli_args)
         values = declare(self, SCHEMA)
         self.scenario = load_driver_scenario(
             values["scenario"], values["drive_mode"], values["scenario_set"]
@@ -348,14 +348,22 @@ class DriverNode(Node):
         self.exit_code = 0 if s["completed"] and written == bool(self.summary_file) else 1
 
 
-def spin(node: Node) -> None:
+def spin(node: Node, executor: Executor | None = None) -> None:
     """Spin until the run is over; ``SystemExit`` with the run's exit code. Stopped by a signal
-    before the end: returns (exit 0, no summary)."""
+    before the end: returns (exit 0, no summary). ``executor``: one that spins this node with
+    others (a composed process, ``mwm_bringup.compose``); default rclpy's global one."""
     assert isinstance(node, DriverNode)
+
+    def spin_once(timeout_sec: float) -> None:
+        if executor is None:
+            rclpy.spin_once(node, timeout_sec=timeout_sec)
+        else:
+            executor.spin_once(timeout_sec=timeout_sec)
+
     next_diag = time.monotonic()
     try:
         while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            spin_once(0.1)
             node.check_stall()
             if time.monotonic() >= next_diag:
                 node.publish_diagnostics()
@@ -369,7 +377,7 @@ def spin(node: Node) -> None:
     # let the last messages go out before the node goes away
     end = time.monotonic() + 0.2
     while rclpy.ok() and time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.05)
+        spin_once(0.05)
     raise SystemExit(node.exit_code)
 
 

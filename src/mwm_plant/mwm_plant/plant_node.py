@@ -83,8 +83,8 @@ def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
 
 
 class PlantNode(Node):
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME)
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # kwargs: rclpy's (a composed process's cli_args)
         # every parameter checked (names, types, ranges) before the node says anything or
         # starts anything: a bad one is the only line (run_node: exit 2)
         node_values = declare(self, NODE)
