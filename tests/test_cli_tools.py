@@ -103,13 +103,15 @@ NODE_SCHEMAS = {  # a node's --help lists the parameters of its schema
     "driver_node": "mwm_cycles.driver_params",
     "recorder_node": "mwm_bringup.recorder_params",
 }
+# node processes without parameters of their own: the nodes they hold have theirs
+NO_SCHEMA = {"composition"}
 
 
 def test_every_node_parameter_has_help() -> None:
     from importlib import import_module
 
     nodes = {name for cfg in CFGS.values() for name in _group(cfg, "mwm_common.nodes")}
-    assert nodes == set(NODE_SCHEMAS)
+    assert nodes == set(NODE_SCHEMAS) | NO_SCHEMA
     for node, module in NODE_SCHEMAS.items():
         schema = import_module(module).SCHEMA
         assert schema.node_name == node
