@@ -6,10 +6,13 @@ bad option or node parameter is one line and exit code 2, before any node spins.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 from pathlib import Path
 
 import pytest
+from helpers.procs import ProcessGroup
 from helpers.workspace import Workspace
 
 from mwm_bringup.graph import GraphConfig
@@ -86,3 +89,22 @@ def test_composition_errors_are_one_line(
     assert res.returncode == 2, res.stderr
     assert res.stderr.startswith(start), res.stderr
     assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+
+
+@pytest.mark.ros_graph
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_composition_without_driver_stops_on_a_signal(
+    procs: ProcessGroup, workspace: Workspace, sig: signal.Signals
+) -> None:
+    """Plant and controller composed, no driver: the lockstep ticks (the plant's timeout goes on
+    without operator input) until a stop signal, then exit 0 within seconds."""
+    exe = str(workspace.executable("mwm_bringup", "composition"))
+    args = [exe, "--node", "mwm_plant/plant_node", "--ros-args", "-r", "__ns:=/sig"]
+    args += ["-p", "lockstep:=true", "--node", "mwm_hst_controller/controller_node"]
+    args += ["--ros-args", "-r", "__ns:=/sig", "-p", "lockstep:=true", "-p", "use_sim_time:=true"]
+    proc = procs.spawn(args, name="composition")
+    proc.wait_for_line("starting at t = 0", timeout=40)
+    os.kill(proc.popen.pid, sig)
+    assert proc.wait(timeout=10) == 0, proc.output
+    assert "Traceback" not in proc.output

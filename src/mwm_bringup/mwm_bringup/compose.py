@@ -166,7 +166,10 @@ def main(args: list[str] | None = None) -> int:
             if driver is not None:
                 spin_driver(driver, executor)
             else:
-                executor.spin()
+                # not executor.spin(): the EventsExecutor's spin does not end when a signal
+                # shuts the context down; spin_once returns at least every 0.1 s
+                while rclpy.ok():
+                    executor.spin_once(timeout_sec=0.1)
         finally:
             executor.shutdown()
 
