@@ -93,18 +93,24 @@ def test_composition_errors_are_one_line(
 
 @pytest.mark.ros_graph
 @pytest.mark.timeout(60)
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_composition_without_driver_stops_on_a_signal(
-    procs: ProcessGroup, workspace: Workspace, sig: signal.Signals
+@pytest.mark.parametrize("end", ["SIGTERM", "duration"])
+def test_composition_without_driver_ends_cleanly(
+    procs: ProcessGroup, workspace: Workspace, end: str
 ) -> None:
-    """Plant and controller composed, no driver: the lockstep ticks (the plant's timeout goes on
-    without operator input) until a stop signal, then exit 0 within seconds."""
+    """Plant and controller composed, no driver: the lockstep ticks until a stop signal (the
+    EventsExecutor's own spin would not end on it), or until plant_node's lockstep_duration_s;
+    exit 0 within seconds, no exception through the executor."""
     exe = str(workspace.executable("mwm_bringup", "composition"))
+    duration = ["-p", "lockstep_duration_s:=1.0"] if end == "duration" else []
     args = [exe, "--node", "mwm_plant/plant_node", "--ros-args", "-r", "__ns:=/sig"]
-    args += ["-p", "lockstep:=true", "--node", "mwm_hst_controller/controller_node"]
+    args += ["-p", "lockstep:=true", *duration, "--node", "mwm_hst_controller/controller_node"]
     args += ["--ros-args", "-r", "__ns:=/sig", "-p", "lockstep:=true", "-p", "use_sim_time:=true"]
+    args += ["-p", "lockstep_wait_operator:=false"]
     proc = procs.spawn(args, name="composition")
     proc.wait_for_line("starting at t = 0", timeout=40)
-    os.kill(proc.popen.pid, sig)
+    if end == "SIGTERM":
+        os.kill(proc.popen.pid, signal.SIGTERM)
     assert proc.wait(timeout=10) == 0, proc.output
-    assert "Traceback" not in proc.output
+    if end == "duration":
+        assert "lockstep: 1.0 s done" in proc.output
+    assert "Traceback" not in proc.output and "Exception in" not in proc.output

@@ -117,6 +117,7 @@ def main(args: list[str] | None = None) -> int:
         params_file_errors,
         run_nodes,
         set_message_info,
+        stopping,
     )
 
     argv = list(sys.argv[1:] if args is None else args)
@@ -160,21 +161,38 @@ def main(args: list[str] | None = None) -> int:
             executor.add_node(node)
         from mwm_cycles.driver_node import DriverNode
         from mwm_cycles.driver_node import spin as spin_driver
+        from mwm_plant.plant_node import PlantNode
 
         driver = next((n for n in nodes if isinstance(n, DriverNode)), None)
+        plants = [n for n in nodes if isinstance(n, PlantNode)]
         try:
             if driver is not None:
-                spin_driver(driver, executor)
+                try:
+                    spin_driver(driver, executor)
+                except SystemExit:
+                    if not driver.finished:  # the plant's lockstep_duration_s ended it first
+                        print(
+                            f"{NAME}: plant_node ended the lockstep (lockstep_duration_s) before "
+                            "the driver's cycle was done",
+                            file=sys.stderr,
+                        )
+                        raise SystemExit(1) from None
+                    raise
             else:
+                for plant in plants:  # its lockstep_duration_s ends the loop below, exit 0
+                    plant.exit_when_done = False
                 # not executor.spin(): the EventsExecutor's spin does not end when a signal
                 # shuts the context down; spin_once returns at least every 0.1 s
-                while rclpy.ok():
+                while not stopping() and not (plants and all(p.clock.done for p in plants)):
                     executor.spin_once(timeout_sec=0.1)
         finally:
             executor.shutdown()
 
-    # rclpy.init gets no node argument: each node has its own (cli_args)
-    return run_nodes(NAME, make_nodes, [NAME], spin)
+    # rclpy.init gets no node argument: each node has its own (cli_args); no rclpy signal
+    # handlers: a signal is booked, the spin loops end on it and the nodes are destroyed before
+    # the context goes down (rclpy's handlers shut it down under the EventsExecutor, which
+    # then runs a pending callback on it and logs that callback's error)
+    return run_nodes(NAME, make_nodes, [NAME], spin, ros_signals=False)
 
 
 if __name__ == "__main__":

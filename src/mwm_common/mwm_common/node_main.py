@@ -33,6 +33,7 @@ import yaml
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from .counters import SequenceGaps
 from .errors import EXIT_USER_ERROR, UserError, unknown_keys_message
@@ -123,10 +124,14 @@ def run_nodes(
     args: list[str] | None = None,
     spin: Callable[[list[Node]], None] | None = None,
     help_text: Callable[[], str] | None = None,
+    *,
+    ros_signals: bool = True,
 ) -> int:
     """`run_node` for several nodes in one process (``mwm_bringup.compose``): ``make_nodes``
     yields them one by one (each checked for undeclared parameters as it comes; those built
-    are destroyed whatever happens), ``spin`` spins the list."""
+    are destroyed whatever happens), ``spin`` spins the list. ``ros_signals=False``: rclpy
+    installs no signal handlers; a stop signal is only booked (`stopping` tells it) and
+    ``spin`` must return on it (no callback then runs on a context already shut down)."""
     if help_text is not None and wants_help(args):
         print(help_text(), end="")
         return 0
@@ -138,7 +143,10 @@ def run_nodes(
     if stop_requested() is not None:
         return 0  # stopped while Python was importing: nothing started yet
     try:
-        rclpy.init(args=args)
+        if ros_signals:
+            rclpy.init(args=args)
+        else:
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as exc:  # RCLError: e.g. a parameter file that does not parse
         print(f"{name}: {init_error_text(exc)}", file=sys.stderr)
         return EXIT_USER_ERROR

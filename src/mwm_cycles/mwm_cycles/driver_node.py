@@ -60,7 +60,7 @@ from mwm_common.counters import SequenceGaps
 from mwm_common.diagnostics import ERROR, WARN, Status, topic_counts
 from mwm_common.errors import UserError
 from mwm_common.lockstep import Responder, ns_of, ns_to_seconds
-from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.node_main import check_declared, counting, run_node, stopping
 from mwm_common.ros_diagnostics import publish_diagnostics
 from mwm_common.ros_messages import msg_to_dict, to_msg
 from mwm_common.ros_params import declare
@@ -362,7 +362,7 @@ def spin(node: Node, executor: Executor | None = None) -> None:
 
     next_diag = time.monotonic()
     try:
-        while rclpy.ok() and not node.finished:
+        while not stopping() and not node.finished:
             spin_once(0.1)
             node.check_stall()
             if time.monotonic() >= next_diag:
@@ -376,7 +376,7 @@ def spin(node: Node, executor: Executor | None = None) -> None:
     node.publish_diagnostics()
     # let the last messages go out before the node goes away
     end = time.monotonic() + 0.2
-    while rclpy.ok() and time.monotonic() < end:
+    while not stopping() and time.monotonic() < end:
         spin_once(0.05)
     raise SystemExit(node.exit_code)
 

@@ -83,6 +83,10 @@ def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
 
 
 class PlantNode(Node):
+    # lockstep_duration_s over: SystemExit(0) from the callback (the process ends); a composed
+    # process (mwm_bringup.compose) that watches ``clock.done`` itself sets it False
+    exit_when_done = True
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)  # kwargs: rclpy's (a composed process's cli_args)
         # every parameter checked (names, types, ranges) before the node says anything or
@@ -449,7 +453,8 @@ class PlantNode(Node):
         self._lockstep_publish()
         if adv.done:
             self.get_logger().info(f"lockstep: {self.lockstep_duration} s done")
-            raise SystemExit(0)
+            if self.exit_when_done:
+                raise SystemExit(0)
 
     # ------------------------------------------------------------------ outputs
     def _publish_state(self, stamp: Any) -> None:
