@@ -114,8 +114,12 @@ def state_to_msg(st: dict[str, Any], msg: MachineState) -> MachineState:
 
 
 class PlantNode(Node):
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME)
+    # lockstep_duration_s over: SystemExit(0) from the callback (the process ends); a composed
+    # process (mwm_bringup.compose) that watches ``clock.done`` itself sets it False
+    exit_when_done = True
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # kwargs: rclpy's (a composed process's cli_args)
         self.plant_lock = threading.RLock()  # the real-time tick thread vs. the callbacks
         # every parameter checked (names, types, ranges) before the node says anything or
         # starts anything: a bad one is the only line (run_node: exit 2)
@@ -546,7 +550,8 @@ class PlantNode(Node):
         self._lockstep_publish()
         if adv.done:
             self.get_logger().info(f"lockstep: {self.lockstep_duration} s done")
-            raise SystemExit(0)
+            if self.exit_when_done:
+                raise SystemExit(0)
 
     # ------------------------------------------------------------------ outputs
     def _publish_state(self, stamp: Any) -> None:
