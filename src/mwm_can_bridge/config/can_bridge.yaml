@@ -28,7 +28,7 @@
     forward_operator_input: true  # subscribe operator_input: EEC2 pedal, OPI1; true or false
     tx_retries: 2  # retries of a frame when the transmit queue is full; a whole number in [0, 100]
     reconnect_backoff_max: 5.0  # maximum wait between reconnects [s]; a number in [0.1, 600]
-    rx_buffer_bytes: 0  # SocketCAN receive buffer asked of the kernel; 0 = its default (rmem_default) [byte]; a whole number in [0, 2.68435e+08]
+    rx_buffer_bytes: 0  # SocketCAN receive buffer asked of the kernel; 0 = its default (rmem_default) [byte]; a whole number in [0, 1e+08]
     poll_period_ms: 0.5  # minimum sleep of the timer thread [ms]; a number in [0.1, 10]
     rx_queue_size: 256  # frames queued; when full the oldest is dropped; a whole number in [8, 100000]
     realtime_priority: 0  # SCHED_FIFO priority (1-99) of the node's threads; 0 = normal scheduling (off); refused without the right: one warning, normal scheduling; a whole number in [0, 99]

@@ -147,7 +147,7 @@ def _schema(m: MachineFacts) -> Schema:
             "SocketCAN receive buffer asked of the kernel; 0 = its default (rmem_default)",
             "byte",
             0,
-            1 << 28,
+            1e8,
         ),
         Param("poll_period_ms", 0.5, "minimum sleep of the timer thread", "ms", 0.1, 10.0),
         IntParam(
