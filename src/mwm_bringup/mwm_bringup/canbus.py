@@ -58,22 +58,11 @@ class CanBus:
 
 
 def python_can_config() -> dict[str, Any]:
-    """What python-can's configuration gives (environment over files), without defaults."""
-    out: dict[str, Any] = {}
-    try:
-        from can import util
-    except ImportError:  # pragma: no cover - python-can is a dependency of the bridge
-        return out
-    try:
-        files = util.load_file_config()
-    except Exception:  # noqa: BLE001 - an unreadable file is no configuration
-        files = {}
-    env = util.load_environment_config()
-    for k in KEYS:
-        v = env.get(k, files.get(k))
-        if v not in (None, ""):
-            out[k] = v
-    return out
+    """What python-can's configuration gives, without defaults (the bridge's core reads it:
+    ``mwm_can_bridge.j1939.bus.python_can_config``)."""
+    from mwm_can_bridge.j1939.bus import python_can_config as read
+
+    return read(KEYS)
 
 
 def resolve_can_bus(

@@ -189,11 +189,11 @@ class Health:
         pv = plant[-1].values if plant else {}
         lost = 0
         bridge = 0
-        tx_late = sum(
-            _int(v, "tx_late") for n, v in last.items() if n.endswith(": transmit schedule")
-        )
+        tx_late = 0
         bus = 0
         for name, values in last.items():
+            if name.endswith(": transmit schedule"):
+                tx_late += _int(values, "tx_late")
             if name.endswith(": can bus"):
                 for k in _BUS_DROPS:
                     bus += _int(values, k)  # "n/a" (the hub: no kernel counter) counts 0

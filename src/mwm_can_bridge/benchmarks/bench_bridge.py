@@ -52,6 +52,7 @@ import can
 from mwm_can_bridge.hub import CanHub
 from mwm_can_bridge.j1939 import find_default_dbc
 from mwm_can_bridge.j1939.bridge import BridgeConfig, default_rx_periods, default_tx_periods
+from mwm_can_bridge.j1939.bus import BUS_KEYS, python_can_config
 from mwm_can_bridge.j1939.busload import frame_bits, worst_case_frame_bits
 from mwm_can_bridge.j1939.codec import J1939Codec
 from mwm_can_bridge.j1939.mapping import (
@@ -161,7 +162,6 @@ def cpu_seconds(pid: int) -> float:
 
 # --- the bus ---------------------------------------------------------------------------------
 
-BUS_KEYS = ("interface", "channel", "bitrate")
 OPTION, PYTHON_CAN, DEFAULT = "command line", "python-can configuration", "bridge default"
 
 
@@ -202,26 +202,6 @@ class BenchBus:
         if self.hub is not None:
             return "neither --interface/--channel nor python-can's configuration names a bus"
         return ", ".join(f"{k}: {self.sources[k]}" for k in BUS_KEYS if k in self.sources)
-
-
-def python_can_config() -> dict[str, Any]:
-    """Interface, channel and bitrate as python-can's configuration gives them, in the order of
-    ``can.util.load_config`` (``can.rc``, the CAN_INTERFACE / CAN_CHANNEL / CAN_BITRATE /
-    CAN_CONFIG environment, then its files such as ~/.canrc), without defaults."""
-    from can import util
-
-    try:
-        files = util.load_file_config()
-    except Exception:  # noqa: BLE001 - an unreadable file is no configuration
-        files = {}
-    out: dict[str, Any] = {}
-    for cfg in (dict(can.rc), util.load_environment_config(), dict(files)):
-        if cfg.get("bustype") and not cfg.get("interface"):
-            cfg["interface"] = cfg["bustype"]  # python-can's legacy key
-        for k in BUS_KEYS:
-            if k not in out and cfg.get(k) not in (None, ""):
-                out[k] = cfg[k]
-    return out
 
 
 def check_interface(value: str, where: str) -> str:

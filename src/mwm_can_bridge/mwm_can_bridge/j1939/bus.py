@@ -75,6 +75,29 @@ def make_bus_factory(
     return factory
 
 
+BUS_KEYS = ("interface", "channel", "bitrate")
+
+
+def python_can_config(keys: tuple[str, ...] = BUS_KEYS) -> dict[str, Any]:
+    """``keys`` as python-can's own configuration gives them, in the order of
+    ``can.util.load_config`` (``can.rc``, the CAN_INTERFACE / CAN_CHANNEL / CAN_BITRATE /
+    CAN_CONFIG environment, then its files such as ~/.canrc; the legacy ``bustype`` for
+    ``interface``), without python-can's defaults: what an empty interface/channel of
+    :func:`make_bus_factory` would take."""
+    try:
+        files = can.util.load_file_config()
+    except Exception:  # noqa: BLE001 - an unreadable file is no configuration
+        files = {}
+    out: dict[str, Any] = {}
+    for cfg in (dict(can.rc), can.util.load_environment_config(), dict(files)):
+        if cfg.get("bustype") and not cfg.get("interface"):
+            cfg["interface"] = cfg["bustype"]  # python-can's legacy key
+        for k in keys:
+            if k not in out and cfg.get(k) not in (None, ""):
+                out[k] = cfg[k]
+    return out
+
+
 def _errno_of(exc: BaseException) -> int | None:
     code = getattr(exc, "error_code", None)
     if isinstance(code, int):
