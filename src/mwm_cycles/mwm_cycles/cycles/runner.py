@@ -44,8 +44,8 @@ from mwm_hst_controller.control.params import (
 )
 from mwm_hst_controller.control.sensors import SensorReader
 from mwm_plant.machine import machine_facts
-from mwm_plant.physics import Plant, load_params
 from mwm_plant.physics.params import SCHEMA as PLANT_SPECS
+from mwm_plant.physics.params import load_params
 
 from .metrics import summarize
 from .operator import DriverStep, StopRecord, make_driver
@@ -284,6 +284,8 @@ def run_scenario(
     scenario = scenario.with_drive_mode(drive_mode)
     cfg = config or MachineConfig()
     plant_values = cfg.plant_params()
+    from mwm_plant.physics.plant import Plant  # numba: the driver node imports this module
+
     plant = Plant(plant_values)
     controller = HstController(cfg.controller_params(plant_values))
     driver = make_driver(scenario, dt=DT)
