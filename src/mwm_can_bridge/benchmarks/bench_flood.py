@@ -213,7 +213,11 @@ def run(seconds: float, rate: float, as_json: bool) -> int:
         cpu0 = cpu_seconds(proc.pid)
         done = fl.stdout.readline().split()
         t_flood1 = time.monotonic()
-        fl.wait(10)
+        try:  # its python-can-remote shutdown waits for the hub, which may still be relaying
+            fl.wait(30)  # the flood on a loaded machine (> 10 s seen at load 7)
+        except subprocess.TimeoutExpired:
+            fl.kill()  # it has sent and counted its frames: its goodbye does not matter
+            fl.wait()
         cpu_flood = cpu_seconds(proc.pid) - cpu0
         n_flood = int(done[1]) if len(done) >= 2 else 0
         # the bus is quiet again when the hub has relayed the flood's last frame; on a slow
