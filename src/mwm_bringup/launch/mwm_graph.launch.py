@@ -11,11 +11,12 @@ loop; can and loop need lockstep:=false), plant_params, controller_params, can_p
 files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel, can_bitrate
 (the bridges' bus; '' = --can-params file, else python-can's configuration, else the bridge's
 defaults: mwm_bringup.canbus), can_hub_port (start the user-space CAN hub on this port and point
-the bridges at it; 0 = no hub, -1 = a free port). In a namespace every node's /clock is
-remapped to <namespace>/clock, so that lockstep machines in two namespaces of one domain keep
-their own clocks. With a scenario, the launch shuts down when the driver exits; it also shuts
-down when any other node exits (a crash, a bad parameter or a CAN bus that does not open ends
-the run instead of leaving it hanging).
+the bridges at it; 0 = no hub, -1 = a free port), foxglove (true: the Foxglove WebSocket server,
+mwm_foxglove's foxglove_node) and foxglove_port (default 8765). In a namespace every node's
+/clock is remapped to <namespace>/clock, so that lockstep machines in two namespaces of one
+domain keep their own clocks. With a scenario, the launch shuts down when the driver exits; it
+also shuts down when any other node exits (a crash, a bad parameter or a CAN bus that does not
+open ends the run instead of leaving it hanging).
 """
 
 from launch import LaunchDescription
@@ -28,6 +29,7 @@ from launch_ros.actions import Node
 from mwm_bringup.canbus import resolve_can_bus
 from mwm_bringup.graph import (
     COMPOSED,
+    FOXGLOVE_PORT,
     GraphConfig,
     LockstepRefused,
     graph_nodes,
@@ -59,11 +61,23 @@ ARGS = {
     "can_channel": ("", "CAN channel of the bridges ('' = resolved)"),
     "can_bitrate": ("0", "bit rate of the bridges [bit/s] (0 = resolved)"),
     "can_hub_port": ("0", "start the user-space CAN hub on this port (0 = none, -1 = a free port)"),
+    # --- Foxglove live view (mwm_foxglove) ---
+    "foxglove": ("false", "true: serve every topic to Foxglove / Lichtblick (foxglove_node)"),
+    "foxglove_port": (str(FOXGLOVE_PORT), "the Foxglove server's port (0 = a free one)"),
 }
 
 LOCKSTEP_REFUSAL = (
     "controller:={c} puts an ECU on the CAN bus, which runs in real time only: add lockstep:=false"
 )
+
+
+def _port(text):
+    try:
+        return int(text)
+    except ValueError:
+        raise RuntimeError(
+            f"foxglove_port:={text!r}: must be a whole number in [0, 65535]"
+        ) from None
 
 
 def _nodes(context, *_args, **_kwargs):
@@ -81,6 +95,8 @@ def _nodes(context, *_args, **_kwargs):
             record=v["record"],
             summary_file=v["summary_file"],
             compose=v["compose"].lower() in ("true", "1", "yes"),
+            foxglove=v["foxglove"].lower() in ("true", "1", "yes"),
+            foxglove_port=_port(v["foxglove_port"]),
         )
     except LockstepRefused:
         raise RuntimeError(LOCKSTEP_REFUSAL.format(c=v["controller"])) from None

@@ -1,7 +1,8 @@
 """The emulator's node graph as data: one description for the launch file and for `mwm-graph`.
 
 ``graph_nodes(GraphConfig(...))`` returns the nodes of one machine (plant, controller or CAN
-bridge, scenario driver, recorder, the user-space CAN hub with ``can_hub``) with their
+bridge, scenario driver, recorder, the user-space CAN hub with ``can_hub``, the Foxglove
+WebSocket server with ``foxglove``) with their
 parameters and, in a namespace, the remapping of
 ``/clock`` to the namespace's own clock (``remappings``); ``launch/mwm_graph.launch.py`` turns
 them into launch_ros ``Node`` actions for ``ros2 launch``, and :mod:`mwm_bringup.run` starts the
@@ -37,6 +38,10 @@ LOOP_MIRROR_PARAMETERS: dict[str, Any] = {
     "forward_operator_input": False,
 }
 
+
+# mwm_foxglove's default (foxglove_node parameter foxglove_port; a test keeps them equal)
+FOXGLOVE_PORT = 8765
+FOXGLOVE_NODE = "foxglove_node"
 
 _NS_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
@@ -150,11 +155,18 @@ class GraphConfig:
     can_hub_port: int = 0  # > 0: start the user-space CAN hub on this loopback port
     # lockstep only: plant, controller and driver in one process with one executor
     compose: bool = False
+    # --- Foxglove live view (mwm_foxglove): a WebSocket server node in its own process ---
+    foxglove: bool = False
+    foxglove_port: int = FOXGLOVE_PORT
 
     def __post_init__(self) -> None:
         problem = namespace_problem(self.namespace)
         if problem:
             raise ValueError(problem)
+        if not 0 <= self.foxglove_port <= 65535:
+            raise ValueError(
+                f"foxglove port must be in [0, 65535] (0 = a free one), got {self.foxglove_port}"
+            )
         if self.drive_mode not in ("", *DRIVE_MODES):
             raise ValueError(f"drive_mode must be normal or optimal, got {self.drive_mode!r}")
         if self.controller not in CONTROLLERS:
@@ -272,6 +284,9 @@ def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
         nodes.append(
             NodeSpec("mwm_bringup", "recorder_node", "recorder_node", {**sim, "output": cfg.record})
         )
+    if cfg.foxglove:  # Foxglove live view: its own process, never the plant's
+        fox = {"foxglove_port": cfg.foxglove_port}
+        nodes.append(NodeSpec("mwm_foxglove", FOXGLOVE_NODE, FOXGLOVE_NODE, fox))
     return composed(nodes, cfg.namespace) if cfg.compose else nodes
 
 

@@ -68,6 +68,7 @@ from mwm_common.shutdown import (
 from .graph import (
     COMPOSED,
     CONTROLLERS,
+    FOXGLOVE_PORT,
     HUB_NODE,
     GraphConfig,
     LockstepRefused,
@@ -359,6 +360,8 @@ def _argument_problem(a: Any) -> str:
             "--compose runs the lockstep only (plant, controller and driver in one process); "
             "drop --real-time, or --compose"
         )
+    if a.foxglove_port is not None and not 0 <= a.foxglove_port <= 65535:
+        return f"--foxglove-port must be in [0, 65535] (0 = a free one), got {a.foxglove_port}"
     if a.analyze and not a.record:
         return "--analyze needs --record DIR (it analyses that recording)"
     if a.out and not a.analyze:
@@ -469,6 +472,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--no-health", action="store_true", help="no health monitor (no verdict, exit code)"
     )
+    # --- Foxglove live view (mwm_foxglove) ---
+    ap.add_argument(
+        "--foxglove",
+        action="store_true",
+        help=f"serve every topic to Foxglove / Lichtblick (ws://127.0.0.1:{FOXGLOVE_PORT})",
+    )
+    ap.add_argument(
+        "--foxglove-port",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"the Foxglove server's port (default {FOXGLOVE_PORT}; 0 = a free one); "
+        "implies --foxglove",
+    )
     a = ap.parse_args(argv)
     problem = _argument_problem(a)
     if problem:
@@ -487,6 +504,8 @@ def main(argv: list[str] | None = None) -> int:
             record=a.record,
             summary_file=a.summary_file,
             compose=a.compose,
+            foxglove=a.foxglove or a.foxglove_port is not None,
+            foxglove_port=FOXGLOVE_PORT if a.foxglove_port is None else a.foxglove_port,
         )
     except LockstepRefused:
         print(f"mwm-graph: {LOCKSTEP_REFUSAL.format(c=a.controller)}", file=sys.stderr)
