@@ -26,7 +26,7 @@ SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
 
 class FoxgloveClient:
     def __init__(self, url: str, timeout: float = 10.0) -> None:
-        self.ws = connect(url, subprotocols=list(SUBPROTOCOLS), open_timeout=timeout)  # type: ignore[list-item]
+        self.ws = connect(url, subprotocols=list(SUBPROTOCOLS), open_timeout=timeout, legacy=True)  # type: ignore[list-item]
         self.subprotocol = self.ws.subprotocol
         self.server_info: dict[str, Any] | None = None
         self.channels: dict[int, dict[str, Any]] = {}  # id -> advertised channel

@@ -183,3 +183,31 @@ def test_compose_puts_plant_controller_and_driver_in_one_process() -> None:
     assert names == ["plant_node", "controller_node"]
     with pytest.raises(ValueError, match="lockstep only"):
         GraphConfig(compose=True, lockstep=False)
+
+
+# --- Foxglove live view (mwm_foxglove) ---
+
+
+def test_foxglove_server_is_its_own_process_on_the_packaged_port() -> None:
+    from mwm_bringup.graph import FOXGLOVE_PORT
+    from mwm_foxglove.params import DEFAULT_PORT, SCHEMA
+
+    assert FOXGLOVE_PORT == DEFAULT_PORT == SCHEMA["foxglove_port"].default == 8765
+    assert "foxglove_node" not in names(GraphConfig())
+    for cfg in (GraphConfig(foxglove=True), GraphConfig(foxglove=True, compose=True)):
+        fox = [n for n in graph_nodes(cfg) if n.name == "foxglove_node"]
+        assert [(n.package, n.executable, n.parameters) for n in fox] == [
+            ("mwm_foxglove", "foxglove_node", {"foxglove_port": 8765})
+        ]
+    nodes = graph_nodes(GraphConfig(foxglove=True, foxglove_port=0, namespace="/m2"))
+    assert "foxglove_port:=0" in nodes[-1].ros_args("/m2")
+    with pytest.raises(ValueError, match=r"foxglove port must be in \[0, 65535\].*got 65536"):
+        GraphConfig(foxglove=True, foxglove_port=65536)
+
+
+def test_mwm_graph_foxglove_port_out_of_range_is_one_line(capsys: pytest.CaptureFixture) -> None:
+    from mwm_bringup.run import main
+
+    assert main(["--foxglove-port", "70000"]) == 2
+    err = capsys.readouterr().err
+    assert err == "mwm-graph: --foxglove-port must be in [0, 65535] (0 = a free one), got 70000\n"

@@ -85,7 +85,10 @@ class FoxgloveNode(Node):
         )
 
     def _log_line(self, warn: bool, line: str) -> None:
-        (self.get_logger().warning if warn else self.get_logger().info)(line)
+        if warn:  # two call sites: rclpy fixes a logging call site's severity
+            self.get_logger().warning(line)
+        else:
+            self.get_logger().info(line)
 
     # -- graph -> channels -----------------------------------------------------------------
     def _schema(self, ros_type: str) -> str | None:

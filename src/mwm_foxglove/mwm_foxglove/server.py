@@ -30,7 +30,14 @@ from typing import Any
 
 import foxglove
 from foxglove import Channel, Schema
-from foxglove.websocket import Capability, ChannelView, Client, ClientChannel, StatusLevel
+from foxglove.websocket import (
+    Capability,
+    ChannelView,
+    Client,
+    ClientChannel,
+    ServerListener,
+    StatusLevel,
+)
 
 from .msgdef import schema_name, split_type
 
@@ -65,7 +72,7 @@ class Counters:
     last_malformed: str = ""
 
 
-class LiveServer:
+class LiveServer(ServerListener):
     """The Foxglove WebSocket server: channels of ROS topics, client publishing on a few."""
 
     def __init__(

@@ -1,0 +1,135 @@
+"""`mwm-graph --real-time --scenario none --foxglove-port 0`: a protocol client (written from the
+Foxglove WebSocket specification, tests/helpers/foxglove_ws.py) sees every topic of the graph
+with its ros2msg schema, gets machine_state at the plant's 100 Hz, and drives the machine by
+publishing operator_input; a channel on another topic is refused, a malformed message counted,
+an out-of-range pedal rejected by the controller as any other operator input."""
+
+from __future__ import annotations
+
+import re
+import sys
+import time
+from typing import Any
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from helpers.foxglove_ws import FoxgloveClient
+from helpers.procs import ProcessGroup
+from rclpy.serialization import deserialize_message, serialize_message
+
+from mwm_foxglove.foxglove_node import find_msg
+from mwm_foxglove.msgdef import message_definition
+from mwm_interfaces.msg import ControllerStatus, MachineState, OperatorInput
+
+pytestmark = pytest.mark.ros_graph
+NS = "/fx"
+PERIOD = 0.01  # s: the plant's tick (plant_node rate_hz 100)
+
+# the topics of plant_node + controller_node (+ foxglove_node's publishers) and their types
+GRAPH_TOPICS = {
+    f"{NS}/machine_state": "mwm_interfaces/msg/MachineState",
+    f"{NS}/actuator_command": "mwm_interfaces/msg/ActuatorCommand",
+    f"{NS}/controller_status": "mwm_interfaces/msg/ControllerStatus",
+    f"{NS}/operator_input": "mwm_interfaces/msg/OperatorInput",
+    f"{NS}/work_environment": "mwm_interfaces/msg/WorkEnvironment",
+    f"{NS}/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    "/rosout": "rcl_interfaces/msg/Log",
+    "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
+}
+
+
+def decoded(c: FoxgloveClient, sub: int, cls: Any) -> list[Any]:
+    with c._cond:  # noqa: SLF001 - a snapshot under the reader's lock
+        frames = list(c.messages.get(sub, []))
+    return [deserialize_message(f[2], cls) for f in frames]
+
+
+def fox_status(c: FoxgloveClient, sub: int) -> dict[str, str]:
+    for arr in reversed(decoded(c, sub, DiagnosticArray)):
+        for s in arr.status:
+            if s.name.endswith(": foxglove server"):
+                return {kv.key: kv.value for kv in s.values}
+    return {}
+
+
+@pytest.mark.timeout(60)
+def test_foxglove_streams_the_graph_and_its_client_drives(
+    procs: ProcessGroup, ros_env: dict[str, str]
+) -> None:
+    args = [sys.executable, "-m", "mwm_bringup.run", "--real-time", "--scenario", "none"]
+    args += ["--namespace", NS, "--foxglove-port", "0", "--no-health"]
+    graph = procs.spawn(args, env={**ros_env, "MWM_GRAPH_VERBOSE": "1"}, name="mwm-graph")
+    line = graph.wait_for_line("foxglove_node ready", timeout=30)
+    url = re.search(r"ws://127\.0\.0\.1:\d+", line)
+    assert url is not None, line
+    assert f"clients may publish on {NS}/operator_input, {NS}/work_environment" in line
+    graph.wait_for_line("plant_node ready", timeout=30)
+    graph.wait_for_line("controller_node ready", timeout=30)
+    c = FoxgloveClient(url.group(0))
+    try:
+        c.wait(
+            lambda: set(GRAPH_TOPICS) <= {ch["topic"] for ch in c.channels.values()},
+            10,
+            "every topic of the graph advertised",
+        )
+        assert c.subprotocol == "foxglove.sdk.v1"
+        for topic, typ in GRAPH_TOPICS.items():
+            ch = c.channel(topic)
+            assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == (
+                "cdr",
+                "ros2msg",
+                typ,
+            )
+            assert ch["schema"] == message_definition(typ, find_msg), topic
+        c.subscribe(1, c.channel(f"{NS}/machine_state")["id"])
+        c.subscribe(2, c.channel(f"{NS}/diagnostics")["id"])
+        c.subscribe(3, c.channel(f"{NS}/controller_status")["id"])
+        # full rate: 2 s of states, every plant tick in them
+        c.wait(lambda: len(c.messages.get(1, [])) >= 20, 10, "machine_state")
+        n0 = len(c.messages[1])
+        time.sleep(2.0)  # the window measured (the condition waited for is the count after it)
+        window = c.messages[1][n0:]
+        states = [deserialize_message(f[2], MachineState) for f in window]
+        ticks = round((states[-1].sim_time - states[0].sim_time) / PERIOD) + 1
+        rate = (len(window) - 1) / ((window[-1][1] - window[0][1]) * 1e-9)
+        assert len(window) >= 0.95 * ticks, (len(window), ticks)  # at most 5 % lost on the way
+        assert 80.0 <= rate <= 120.0, rate
+        assert states[-1].park_brake_applied and abs(states[-1].velocity) < 0.01  # nobody drives
+
+        # drive: operator_input published by the client at 20 Hz (CDR from rclpy)
+        cid = 11
+        c.advertise(cid, f"{NS}/operator_input", "mwm_interfaces/msg/OperatorInput")
+        forward = serialize_message(OperatorInput(direction=1, accelerator_pedal=0.8))
+        end = time.monotonic() + 15
+        while time.monotonic() < end:
+            c.publish(cid, forward)
+            last = decoded(c, 1, MachineState)[-1]
+            if last.velocity > 0.5:
+                break
+            time.sleep(0.05)
+        assert last.velocity > 0.5 and not last.park_brake_applied, last
+        # an out-of-range pedal: forwarded, rejected by the controller (its own validation)
+        c.publish(cid, serialize_message(OperatorInput(direction=1, accelerator_pedal=1.5)))
+        c.publish(cid, b"\x00\x01\x00\x00\x07")  # malformed CDR: counted here, never forwarded
+        c.advertise(12, f"{NS}/actuator_command", "mwm_interfaces/msg/ActuatorCommand")
+        c.publish(12, forward)
+        c.wait(lambda: any("not allowed" in s["message"] for s in c.statuses), 5, "refusal")
+        assert c.statuses[-1]["message"] == (
+            f"publishing on '{NS}/actuator_command' is not allowed "
+            f"(allowed: {NS}/operator_input, {NS}/work_environment)"
+        )
+        c.wait(
+            lambda: any(s.rejected_inputs >= 1 for s in decoded(c, 3, ControllerStatus)),
+            5,
+            "the controller's rejected_inputs",
+        )
+        c.wait(lambda: fox_status(c, 2).get("client_messages_malformed") == "1", 5, "malformed")
+        d = fox_status(c, 2)
+        assert d["client_channels_accepted"] == "1" and d["client_channels_refused"] == "1"
+        assert d["client_messages_refused"] == "1"
+        assert int(d["client_messages_forwarded"]) >= 2
+        # the client falls silent: the controller's operator timeout (1 s) holds the machine
+        c.wait(lambda: decoded(c, 1, MachineState)[-1].park_brake_applied, 10, "park brake")
+        assert graph.running
+    finally:
+        c.close()
