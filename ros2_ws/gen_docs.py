@@ -126,6 +126,21 @@ def _replay_keys() -> str:
     return markdown_keys()
 
 
+def _foxglove_table() -> str:
+    from mwm_foxglove.params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
+def _foxglove_layout(kind: str) -> Callable[[], str]:
+    def render() -> str:
+        from mwm_foxglove.layouts import render as layout
+
+        return layout(kind)
+
+    return render
+
+
 def _explain_mode_b() -> str:
     from mwm_cycles.cycles.explain import shipped_text
 
@@ -148,6 +163,9 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _plot_signals, "plot signals"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
     Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
+    Doc("src/mwm_foxglove/README.md", _foxglove_table, "foxglove_node parameters"),
+    Doc("src/mwm_foxglove/layouts/mwm_live.json", _foxglove_layout("live")),
+    Doc("src/mwm_foxglove/layouts/mwm_recording.json", _foxglove_layout("recording")),
     Doc("README.md", _explain_mode_b, "main job explanation"),
     Doc("src/mwm_cycles/README.md", _explain_mode_b, "main job explanation"),
 ]

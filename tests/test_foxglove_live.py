@@ -7,6 +7,7 @@ an out-of-range pedal rejected by the controller as any other operator input."""
 from __future__ import annotations
 
 import re
+import socket
 import sys
 import time
 from typing import Any
@@ -15,6 +16,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from helpers.foxglove_ws import FoxgloveClient
 from helpers.procs import ProcessGroup
+from helpers.workspace import Workspace
 from rclpy.serialization import deserialize_message, serialize_message
 
 from mwm_foxglove.foxglove_node import find_msg
@@ -133,3 +135,20 @@ def test_foxglove_streams_the_graph_and_its_client_drives(
         assert graph.running
     finally:
         c.close()
+
+
+@pytest.mark.timeout(60)
+def test_a_port_in_use_is_one_line_exit_2(
+    procs: ProcessGroup, workspace: Workspace, ros_env: dict[str, str]
+) -> None:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        exe = str(workspace.executable("mwm_foxglove", "foxglove_node"))
+        node = procs.spawn([exe, "--ros-args", "-p", f"foxglove_port:={port}"], name="fox")
+        assert node.wait(30) == 2
+    assert node.lines == [
+        f"foxglove_node: cannot serve Foxglove on 127.0.0.1:{port}: FoxgloveError: Failed to "
+        "bind port: Address already in use (os error 98)"
+    ]

@@ -68,10 +68,11 @@ class FoxgloveNode(Node):
             name=f"mwm-hil {self.get_fully_qualified_name()}",
             log=self._log_line,
         )
+        host, port = values["foxglove_host"], values["foxglove_port"]
+        # bound before the node says anything: an address in use is the only line (exit 2)
+        self.port = self.server.start(host, port, values["message_backlog_size"])
         for key, value in values.items():
             self.get_logger().info(f"param {key} = {value!r}")
-        host, port = values["foxglove_host"], values["foxglove_port"]
-        self.port = self.server.start(host, port, values["message_backlog_size"])
         self._pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", QoSProfile(depth=10))
         self._reported = (0, 0)
         self._discover()

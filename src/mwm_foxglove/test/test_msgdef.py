@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 from mwm_foxglove.msgdef import (
@@ -113,3 +115,43 @@ def test_installed_types_equal_the_recordings_schemas(ros_type: str) -> None:
     live = message_definition(ros_type, find_msg)
     recorded, _ = typestore().generate_msgdef(ros_type, ros_version=2)
     assert live == recorded
+
+
+def test_a_recording_opens_with_the_schemas_foxglove_decodes(tmp_path: Any) -> None:
+    """What Foxglove / Lichtblick need of an MCAP: ros2msg schemas with the full definitions
+    and cdr channels. The project's recorder (BagWriter) writes a MachineState; a ROS 2 MCAP
+    decoder that knows no types (mcap-ros2-support, the same approach as Foxglove's) decodes
+    it from the schema alone, and the schema is the live server's."""
+    pytest.importorskip("ament_index_python")
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rclpy.serialization import serialize_message
+
+    from mwm_bringup.bagio import typestore
+    from mwm_bringup.bagwriter import BagWriter
+    from mwm_foxglove.foxglove_node import find_msg
+    from mwm_interfaces.msg import MachineState
+
+    w = BagWriter(tmp_path / "bag", typestore())
+    cid = w.add_topic("/machine_state", "mwm_interfaces/msg/MachineState")
+    w.start()
+    msg = MachineState(sim_time=1.25, engine_speed=150.5, gear=2, velocity=-0.75)
+    msg.energy.fuel_energy = 12345.0
+    w.write(cid, 1_000_000_000, serialize_message(msg))
+    w.close()
+    with open(tmp_path / "bag" / "bag_0.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        ((schema, channel, _message, decoded),) = list(reader.iter_decoded_messages())
+    assert (schema.name, schema.encoding, channel.message_encoding) == (
+        "mwm_interfaces/msg/MachineState",
+        "ros2msg",
+        "cdr",
+    )
+    assert schema.data.decode() == message_definition(schema.name, find_msg)
+    assert (decoded.sim_time, decoded.engine_speed, decoded.gear, decoded.velocity) == (
+        1.25,
+        150.5,
+        2,
+        -0.75,
+    )
+    assert decoded.energy.fuel_energy == 12345.0
