@@ -18,6 +18,8 @@
   <exec_depend>mwm_hst_controller</exec_depend>
   <exec_depend>mwm_can_bridge</exec_depend>
   <exec_depend>mwm_cycles</exec_depend>
+  <!-- the graph with the Foxglove server (foxglove:=true) starts its foxglove_node -->
+  <exec_depend>mwm_foxglove</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-pandas</exec_depend>

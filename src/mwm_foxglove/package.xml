@@ -12,6 +12,8 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>mwm_interfaces</exec_depend>
   <exec_depend>mwm_common</exec_depend>
+  <!-- the layouts' gauge ranges: the plant's machine facts -->
+  <exec_depend>mwm_plant</exec_depend>
   <!-- foxglove-sdk (the WebSocket server) has no rosdep key: install it with pip
        (pinned in ros2_ws/requirements.txt; `pip install foxglove-sdk` on a stock ROS machine). -->
 
