@@ -2,11 +2,12 @@
 """The load of the live views on the real-time graph: the plant's tick and every process's CPU.
 
     source ros2_ws/install/setup.bash
-    python src/mwm_bringup/benchmarks/bench_desk.py [--seconds 20] [--scenario mode_b]
+    python src/mwm_bringup/benchmarks/bench_desk.py [--seconds 20] [--scenario none]
 
 One run measures, one after the other and printed side by side, the same real-time graph
-(``mwm-graph --real-time --scenario mode_b``: plant, controller, scenario driver) in each
-configuration of :data:`CONFIGS`:
+(``mwm-graph --real-time --scenario none``: plant and controller, the machine standing with its
+engine at idle; the plant computes the same physics every tick whether it moves or not) in
+each configuration of :data:`CONFIGS`:
 
 * ``graph alone``: the baseline;
 * ``+ foxglove, 1 client``: ``--foxglove-port P`` with one Foxglove client (this process,
@@ -16,7 +17,7 @@ configuration of :data:`CONFIGS`:
 * ``+ desk, 1 browser`` and ``+ foxglove + desk``: ``--desk --desk-port P`` with headless
   Chromium showing the desk page, printed only when ``mwm-graph --desk`` is accepted (the
   desk is another package's; the row appears once it is in the tree, else one line says it
-  was skipped).
+  was skipped) and without a scenario driver (the desk replaces it).
 
 For each: after a warm-up (discovery, first messages), over ``--seconds`` of wall time, the
 plant's own tick period (``tick_period_p99_ms`` / ``_max_ms`` of its 1 s diagnostics windows:
@@ -291,7 +292,9 @@ def fmt(xs: list[float], f: Any) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="measured window per row [s]")
-    ap.add_argument("--scenario", default="mode_b", help="the driver's scenario (real time)")
+    ap.add_argument(
+        "--scenario", default="none", help="a driver's scenario (real time); none: no driver"
+    )
     ap.add_argument("--domain", type=int, default=95, help="ROS_DOMAIN_ID of the run")
     a = ap.parse_args()
     a.tmp = tempfile.mkdtemp(prefix="bench_desk_")
@@ -305,9 +308,12 @@ def main() -> int:
         f"{a.seconds:g} s per row after {WARMUP_S:g} s warm-up; scenario {a.scenario}, real time"
     )
     desk = desk_available()
-    configs = [c for c in CONFIGS if desk or not c.desk]
     if not desk:
         print("bench_desk: desk rows skipped (mwm-graph --desk is not in this tree)")
+    elif a.scenario not in ("", "none"):
+        desk = False
+        print("bench_desk: desk rows skipped (the desk runs without a scenario driver)")
+    configs = [c for c in CONFIGS if desk or not c.desk]
     probe = PlantDiagnostics()
     results = []
     try:

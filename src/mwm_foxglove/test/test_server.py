@@ -119,3 +119,29 @@ def test_a_port_in_use_is_one_oserror_naming_it(served: Any) -> None:
     other = LiveServer({}, sink.decode, sink.publish)
     with pytest.raises(OSError, match=rf"cannot serve Foxglove on 127.0.0.1:{srv.server.port}"):
         other.start("127.0.0.1", srv.server.port)
+
+
+def test_a_client_that_leaves_is_unsubscribed_and_its_channels_dropped(served: Any) -> None:
+    srv, sink, c = served
+    c.wait(lambda: c.channels, 5, "advertise")
+    c.subscribe(1, c.channel("/machine_state")["id"])
+    c.advertise(1, "/operator_input", OP_TYPE)
+    c.advertise(2, "/other", OP_TYPE)  # refused
+    wait_until(lambda: srv.counters.clients_connected == 1 and srv.wanted())
+    c.close()
+    wait_until(lambda: srv.counters.clients_connected == 0)
+    assert srv.wanted() == set() and srv.counters.subscriptions == 0
+    # a new client reusing the old channel id publishes nothing through it (the server drops
+    # a message on a channel the connection never advertised); then a refused channel of its
+    # own, whose message is counted: the first one came before it on the same connection
+    c2 = FoxgloveClient(f"ws://127.0.0.1:{srv.server.port}")
+    try:
+        c2.wait(lambda: c2.channels, 5, "advertise")
+        good = b"\x00\x01\x00\x00" + struct.pack("<d", 0.3)
+        c2.publish(1, good)
+        c2.advertise(3, "/other", OP_TYPE)
+        c2.publish(3, good)
+        wait_until(lambda: srv.counters.client_messages_refused == 1)
+        assert sink.published == [] and srv.counters.client_channels_refused == 2
+    finally:
+        c2.close()
