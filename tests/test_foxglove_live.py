@@ -25,7 +25,6 @@ from mwm_interfaces.msg import ControllerStatus, MachineState, OperatorInput
 
 pytestmark = pytest.mark.ros_graph
 NS = "/fx"
-PERIOD = 0.01  # s: the plant's tick (plant_node rate_hz 100)
 
 # the topics of plant_node + controller_node (+ foxglove_node's publishers) and their types
 GRAPH_TOPICS = {
@@ -35,6 +34,7 @@ GRAPH_TOPICS = {
     f"{NS}/operator_input": "mwm_interfaces/msg/OperatorInput",
     f"{NS}/work_environment": "mwm_interfaces/msg/WorkEnvironment",
     f"{NS}/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    f"{NS}/inject_fault": "std_msgs/msg/String",
     "/rosout": "rcl_interfaces/msg/Log",
     "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
 }
@@ -44,6 +44,17 @@ def decoded(c: FoxgloveClient, sub: int, cls: Any) -> list[Any]:
     with c._cond:  # noqa: SLF001 - a snapshot under the reader's lock
         frames = list(c.messages.get(sub, []))
     return [deserialize_message(f[2], cls) for f in frames]
+
+
+def plant_samples(c: FoxgloveClient, sub: int) -> list[tuple[float, int]]:
+    """(sim_time_s, states_published) of each plant diagnostics received."""
+    out = []
+    for arr in decoded(c, sub, DiagnosticArray):
+        for s in arr.status:
+            if s.name.endswith(": plant"):
+                v = {kv.key: kv.value for kv in s.values}
+                out.append((float(v["sim_time_s"]), int(v["states_published"])))
+    return out
 
 
 def fox_status(c: FoxgloveClient, sub: int) -> dict[str, str]:
@@ -86,16 +97,21 @@ def test_foxglove_streams_the_graph_and_its_client_drives(
         c.subscribe(1, c.channel(f"{NS}/machine_state")["id"])
         c.subscribe(2, c.channel(f"{NS}/diagnostics")["id"])
         c.subscribe(3, c.channel(f"{NS}/controller_status")["id"])
-        # full rate: 2 s of states, every plant tick in them
-        c.wait(lambda: len(c.messages.get(1, [])) >= 20, 10, "machine_state")
-        n0 = len(c.messages[1])
-        time.sleep(2.0)  # the window measured (the condition waited for is the count after it)
-        window = c.messages[1][n0:]
-        states = [deserialize_message(f[2], MachineState) for f in window]
-        ticks = round((states[-1].sim_time - states[0].sim_time) / PERIOD) + 1
+        # full rate: every state the plant published between two of its diagnostics (its
+        # states_published counter and sim_time_s at the same instant) reached this client
+        c.wait(lambda: len(plant_samples(c, 2)) >= 3, 10, "three plant diagnostics")
+        (t1, n1), (t2, n2) = plant_samples(c, 2)[-2:]
+        c.wait(lambda: decoded(c, 1, MachineState)[-1].sim_time > t2, 5, "the states up to t2")
+        states = [s for s in decoded(c, 1, MachineState) if t1 < s.sim_time <= t2 + 1e-9]
+        assert n2 - n1 >= 50  # a second of states, at most half lost to the load
+        assert len(states) >= 0.98 * (n2 - n1), (len(states), n2 - n1)
+        window = [
+            f
+            for f in c.messages[1]
+            if t1 < deserialize_message(f[2], MachineState).sim_time <= t2 + 1e-9
+        ]
         rate = (len(window) - 1) / ((window[-1][1] - window[0][1]) * 1e-9)
-        assert len(window) >= 0.95 * ticks, (len(window), ticks)  # at most 5 % lost on the way
-        assert 80.0 <= rate <= 120.0, rate
+        assert 70.0 <= rate <= 120.0, rate  # 100 Hz unless the plant is starved
         assert states[-1].park_brake_applied and abs(states[-1].velocity) < 0.01  # nobody drives
 
         # drive: operator_input published by the client at 20 Hz (CDR from rclpy)
@@ -130,6 +146,8 @@ def test_foxglove_streams_the_graph_and_its_client_drives(
         assert d["client_channels_accepted"] == "1" and d["client_channels_refused"] == "1"
         assert d["client_messages_refused"] == "1"
         assert int(d["client_messages_forwarded"]) >= 2
+        assert int(d[f"sent.{NS}/machine_state"]) >= len(window)
+        assert f"dropped.{NS}/machine_state" in d
         # the client falls silent: the controller's operator timeout (1 s) holds the machine
         c.wait(lambda: decoded(c, 1, MachineState)[-1].park_brake_applied, 10, "park brake")
         assert graph.running

@@ -22,8 +22,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
+from mwm_common.counters import SequenceGaps
 from mwm_common.diagnostics import OK, WARN, Status
-from mwm_common.node_main import check_declared, run_node
+from mwm_common.node_main import check_declared, counting, run_node
 from mwm_common.ros_diagnostics import publish_diagnostics
 from mwm_common.ros_params import declare
 
@@ -32,6 +33,7 @@ from .params import CLIENT_TOPICS, NODE_NAME, SCHEMA, help_text
 from .server import LiveServer
 
 SYNC_PERIOD = 0.1  # s: between looks at what the clients subscribe to
+SUB_DEPTH = 100  # messages queued per subscription
 
 
 def find_msg(package: str, name: str) -> str:
@@ -60,7 +62,13 @@ class FoxgloveNode(Node):
         self._classes = {t: ros_class(typ) for t, typ in client.items()}
         reliable = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self._pubs = {t: self.create_publisher(c, t, reliable) for t, c in self._classes.items()}
-        self._best_effort = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.BEST_EFFORT)
+        # best effort never holds a publisher back; 1 s of machine_state queued for a stall
+        self._best_effort = QoSProfile(
+            depth=SUB_DEPTH, reliability=QoSReliabilityPolicy.BEST_EFFORT
+        )
+        self.gaps: dict[str, SequenceGaps] = {}  # per subscribed topic: received, lost on the way
+        self._pub_counts: dict[str, int] = {}  # publisher count per subscribed topic (_sync)
+        self._dropped: dict[str, int] = {}  # lost while earlier subscriptions were on
         self.server = LiveServer(
             client,
             lambda topic, data: deserialize_message(data, self._classes[topic]),
@@ -121,11 +129,21 @@ class FoxgloveNode(Node):
         for topic in list(self._subs):
             if topic not in wanted:
                 self.destroy_subscription(self._subs.pop(topic))
+                gone = self.gaps.pop(topic)  # its sequence numbers end with it
+                self._dropped[topic] = self._dropped.get(topic, 0) + gone.lost
         types = self.server.topics()
+        counts = self._pub_counts
         for topic in wanted - set(self._subs):
+            gaps = self.gaps[topic] = SequenceGaps()
             self._subs[topic] = self.create_subscription(
-                ros_class(types[topic]), topic, self._forwarder(topic), self._best_effort, raw=True
+                ros_class(types[topic]),
+                topic,
+                counting(gaps, self._forwarder(topic), lambda t=topic: counts.get(t, 1)),
+                self._best_effort,
+                raw=True,
             )
+        for topic, sub in self._subs.items():
+            counts[topic] = max(1, sub.get_publisher_count())
 
     def _forwarder(self, topic: str) -> Any:
         log = self.server.log
@@ -164,6 +182,12 @@ class FoxgloveNode(Node):
             "last_malformed": c.last_malformed,
         }
         values.update({f"sent.{t}": str(n) for t, n in sorted(self.sent.items())})
+        # lost between the publisher and this node (best effort under load): not ".lost", which
+        # mwm-graph's health counts against the graph; a viewer's losses are not the graph's
+        dropped = dict(self._dropped)
+        for t, g in self.gaps.items():
+            dropped[t] = dropped.get(t, 0) + g.lost
+        values.update({f"dropped.{t}": str(n) for t, n in sorted(dropped.items())})
         status = Status(
             f"{self.get_fully_qualified_name()}: foxglove server",
             WARN if problems else OK,
