@@ -74,6 +74,7 @@ class Result:
     max_ms: list[float] = field(default_factory=list)
     overruns: int = 0
     rtf: float = 0.0
+    plant_hz: float = 0.0  # states the plant published per second of the window
     cpu: dict[str, float] = field(default_factory=dict)  # process -> % of one core
     client_hz: dict[str, float] = field(default_factory=dict)  # topic -> rate at the client
     note: str = ""
@@ -258,6 +259,9 @@ def measure(
         if len(window) >= 2:
             res.overruns = int(window[-1]["overruns"]) - int(window[0]["overruns"])
             res.rtf = float(window[-1]["real_time_factor"])
+            states = int(window[-1]["states_published"]) - int(window[0]["states_published"])
+            sim = float(window[-1]["sim_time_s"]) - float(window[0]["sim_time_s"])
+            res.plant_hz = states / sim if sim > 0 else 0.0
         if graph.poll() is not None:
             res.note = f"the graph ended during the window ({graph.returncode}): {log.name}"
         return res
@@ -338,6 +342,7 @@ def main() -> int:
             print(
                 f"{'':24s} the client received [1/s]: "
                 + ", ".join(f"{k} {v:.1f}" for k, v in sorted(hz.items()))
+                + f" (the plant published machine_state at {r.plant_hz:.1f})"
             )
         if r.note:
             print(f"{'':24s} note: {r.note}")
