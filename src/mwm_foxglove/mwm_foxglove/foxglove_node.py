@@ -24,7 +24,7 @@ from rclpy.serialization import deserialize_message
 
 from mwm_common.counters import SequenceGaps
 from mwm_common.diagnostics import OK, WARN, Status
-from mwm_common.node_main import check_declared, counting, run_node
+from mwm_common.node_main import check_declared, counting, run_nodes, set_message_info, stopping
 from mwm_common.ros_diagnostics import publish_diagnostics
 from mwm_common.ros_params import declare
 
@@ -54,6 +54,10 @@ class FoxgloveNode(Node):
         values = declare(self, SCHEMA)
         check_declared(self)
         self.values = values
+        # the EventsExecutor passes no message info: the subscriptions then count what they
+        # receive, not what was lost on the way (dropped.<topic> reads n/a)
+        self.count_losses = values["executor"] == "single"
+        set_message_info(self.count_losses)
         self._schemas: dict[str, str | None] = {}  # type -> ros2msg text (None: not installed)
         self.no_schema: dict[str, str] = {}  # topic -> why it has no channel
         self.sent: dict[str, int] = {}
@@ -187,7 +191,12 @@ class FoxgloveNode(Node):
         dropped = dict(self._dropped)
         for t, g in self.gaps.items():
             dropped[t] = dropped.get(t, 0) + g.lost
-        values.update({f"dropped.{t}": str(n) for t, n in sorted(dropped.items())})
+        values.update(
+            {
+                f"dropped.{t}": str(n) if self.count_losses else "n/a"
+                for t, n in sorted(dropped.items())
+            }
+        )
         status = Status(
             f"{self.get_fully_qualified_name()}: foxglove server",
             WARN if problems else OK,
@@ -202,8 +211,32 @@ class FoxgloveNode(Node):
         super().destroy_node()
 
 
+def spin(nodes: list[FoxgloveNode]) -> None:
+    """The node's executor (parameter ``executor``) until a stop signal: spin_once, since the
+    EventsExecutor's spin does not end when the context goes down (as mwm_bringup.compose)."""
+    import rclpy
+
+    node = nodes[0]
+    if node.values["executor"] == "events":
+        from rclpy.experimental import EventsExecutor
+
+        ex: Any = EventsExecutor()
+    else:
+        ex = rclpy.executors.SingleThreadedExecutor()
+    ex.add_node(node)
+    try:
+        while not stopping():
+            ex.spin_once(timeout_sec=0.1)
+    finally:
+        ex.shutdown()
+
+
 def main(args: list[str] | None = None) -> int:
-    return run_node(NODE_NAME, FoxgloveNode, args, help_text=help_text)
+    # no rclpy signal handlers: a stop signal is booked, the spin loop ends on it and the node
+    # is destroyed before the context goes down (mwm_common.node_main.run_nodes)
+    return run_nodes(
+        NODE_NAME, lambda: iter([FoxgloveNode()]), args, spin, help_text, ros_signals=False
+    )
 
 
 if __name__ == "__main__":

@@ -57,6 +57,14 @@ SCHEMA = Schema(
             read_only=True,
         ),
         Param(
+            "executor",
+            "events",
+            "rclpy executor: events = EventsExecutor (C++ dispatch, about half the CPU; losses "
+            "on the way not counted), single = SingleThreadedExecutor (counts them)",
+            choices=("events", "single"),
+            read_only=True,
+        ),
+        Param(
             "diagnostics_period",
             1.0,
             "between diagnostics messages",
