@@ -19,7 +19,9 @@ each configuration of :data:`CONFIGS`:
   desk is another package's; the row appears once it is in the tree, else one line says it
   was skipped) and without a scenario driver (the desk replaces it).
 
-For each: after a warm-up (discovery, first messages), over ``--seconds`` of wall time, the
+Every configuration runs ``--rounds`` times (default 2), every other round in reverse order,
+so that no row always runs first under a load that changes (the figures are those of all its
+rounds). For each: after a warm-up (discovery, first messages), over ``--seconds`` of wall time, the
 plant's own tick period (``tick_period_p99_ms`` / ``_max_ms`` of its 1 s diagnostics windows:
 the median and the worst window), its overruns in the window, the real-time factor, and the
 CPU of each process of the graph (``/proc``: user + system time over the window, in % of one
@@ -78,6 +80,25 @@ class Result:
     cpu: dict[str, float] = field(default_factory=dict)  # process -> % of one core
     client_hz: dict[str, float] = field(default_factory=dict)  # topic -> rate at the client
     note: str = ""
+
+
+def merged(rs: list[Result]) -> Result:
+    """The rounds of one configuration as one row: every 1 s window, the overruns per round
+    (mean), CPU and rates averaged."""
+    out = Result(rs[0].config)
+    n = len(rs)
+    for r in rs:
+        out.p99_ms += r.p99_ms
+        out.max_ms += r.max_ms
+        for k, v in r.cpu.items():
+            out.cpu[k] = out.cpu.get(k, 0.0) + v / n
+        for k, v in r.client_hz.items():
+            out.client_hz[k] = out.client_hz.get(k, 0.0) + v / n
+        out.note = "; ".join(x for x in (out.note, r.note) if x)
+    out.overruns = round(sum(r.overruns for r in rs) / n)
+    out.rtf = sum(r.rtf for r in rs) / n
+    out.plant_hz = sum(r.plant_hz for r in rs) / n
+    return out
 
 
 def free_port() -> int:
@@ -300,6 +321,12 @@ def main() -> int:
         "--scenario", default="none", help="a driver's scenario (real time); none: no driver"
     )
     ap.add_argument("--domain", type=int, default=95, help="ROS_DOMAIN_ID of the run")
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=2,
+        help="measure every configuration this often, every other round in reverse order",
+    )
     a = ap.parse_args()
     a.tmp = tempfile.mkdtemp(prefix="bench_desk_")
     env = dict(os.environ, ROS_DOMAIN_ID=str(a.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
@@ -309,7 +336,8 @@ def main() -> int:
     print(
         f"bench_desk: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
         f"{load[2]:.2f}, QEMU guest {'running' if qemu else 'not running'}; "
-        f"{a.seconds:g} s per row after {WARMUP_S:g} s warm-up; scenario {a.scenario}, real time"
+        f"{a.rounds} x {a.seconds:g} s per row (every other round in reverse order) after "
+        f"{WARMUP_S:g} s warm-up each; scenario {a.scenario}, real time"
     )
     desk = desk_available()
     if not desk:
@@ -319,16 +347,18 @@ def main() -> int:
         print("bench_desk: desk rows skipped (the desk runs without a scenario driver)")
     configs = [c for c in CONFIGS if desk or not c.desk]
     probe = PlantDiagnostics()
-    results = []
+    runs: dict[str, list[Result]] = {c.name: [] for c in configs}
     try:
-        for cfg in configs:
-            results.append(measure(cfg, a, probe, env))
+        for k in range(a.rounds):  # every other round backwards: no row always runs first
+            for cfg in configs if k % 2 == 0 else configs[::-1]:
+                runs[cfg.name].append(measure(cfg, a, probe, env))
     finally:
         probe.close()
+    results = [merged(rs) for rs in runs.values()]
     print()
     print(
         f"{'configuration':24s} {'tick p99 [ms]':>14s} {'worst p99':>10s} {'worst max':>10s} "
-        f"{'overruns':>9s} {'RTF':>6s}   CPU [% of one core]"
+        f"{'overruns':>9s} {'RTF':>6s}   CPU [% of one core]   (overruns: mean per round)"
     )
     for r in results:
         cpu = ", ".join(f"{k} {v:.1f}" for k, v in sorted(r.cpu.items()))
