@@ -32,6 +32,7 @@ from mwm_bringup.graph import (
     FOXGLOVE_PORT,
     GraphConfig,
     LockstepRefused,
+    foxglove_port_problem,
     graph_nodes,
     remappings,
     scenario_problem,
@@ -73,11 +74,13 @@ LOCKSTEP_REFUSAL = (
 
 def _port(text):
     try:
-        return int(text)
+        port = int(text)
     except ValueError:
-        raise RuntimeError(
-            f"foxglove_port:={text!r}: must be a whole number in [0, 65535]"
-        ) from None
+        port = None
+    problem = foxglove_port_problem(text if port is None else port, "foxglove_port:=")
+    if problem:
+        raise RuntimeError(problem)
+    return port
 
 
 def _nodes(context, *_args, **_kwargs):

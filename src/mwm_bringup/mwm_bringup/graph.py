@@ -15,6 +15,8 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
+from mwm_foxglove.params import SCHEMA as FOXGLOVE_SCHEMA
+
 DRIVE_MODES = ("normal", "optimal")
 CONTROLLERS = ("node", "can", "loop")
 NO_SCENARIO = ("", "none")  # no driver: '' (as before) or 'none' (ros2launch rejects '')
@@ -39,9 +41,21 @@ LOOP_MIRROR_PARAMETERS: dict[str, Any] = {
 }
 
 
-# mwm_foxglove's default (foxglove_node parameter foxglove_port; a test keeps them equal)
-FOXGLOVE_PORT = 8765
-FOXGLOVE_NODE = "foxglove_node"
+# --- Foxglove live view: foxglove_node's port parameter, its default and range (one place) ---
+FOXGLOVE_NODE = FOXGLOVE_SCHEMA.node_name
+FOXGLOVE_PORT: int = FOXGLOVE_SCHEMA["foxglove_port"].default
+
+
+def foxglove_port_problem(port: int, what: str = "foxglove_port") -> str:
+    """'' when ``port`` is a port foxglove_node takes, else one line naming ``what``."""
+    param = FOXGLOVE_SCHEMA["foxglove_port"]
+    try:
+        param.check(port)
+    except ValueError:
+        sep = "" if what.endswith("=") else " "  # the launch file's foxglove_port:=N
+        return f"{what}{sep}{port!r}: must be {param.allowed()} ({param.doc})"
+    return ""
+
 
 _NS_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
@@ -163,10 +177,9 @@ class GraphConfig:
         problem = namespace_problem(self.namespace)
         if problem:
             raise ValueError(problem)
-        if not 0 <= self.foxglove_port <= 65535:
-            raise ValueError(
-                f"foxglove port must be in [0, 65535] (0 = a free one), got {self.foxglove_port}"
-            )
+        problem = foxglove_port_problem(self.foxglove_port)
+        if problem:
+            raise ValueError(problem)
         if self.drive_mode not in ("", *DRIVE_MODES):
             raise ValueError(f"drive_mode must be normal or optimal, got {self.drive_mode!r}")
         if self.controller not in CONTROLLERS:

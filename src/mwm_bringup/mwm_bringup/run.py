@@ -73,6 +73,7 @@ from .graph import (
     GraphConfig,
     LockstepRefused,
     NodeSpec,
+    foxglove_port_problem,
     graph_nodes,
     namespace_problem,
     scenario_problem,
@@ -360,8 +361,10 @@ def _argument_problem(a: Any) -> str:
             "--compose runs the lockstep only (plant, controller and driver in one process); "
             "drop --real-time, or --compose"
         )
-    if a.foxglove_port is not None and not 0 <= a.foxglove_port <= 65535:
-        return f"--foxglove-port must be in [0, 65535] (0 = a free one), got {a.foxglove_port}"
+    if a.foxglove_port is not None:
+        problem = foxglove_port_problem(a.foxglove_port, "--foxglove-port")
+        if problem:
+            return problem
     if a.analyze and not a.record:
         return "--analyze needs --record DIR (it analyses that recording)"
     if a.out and not a.analyze:

@@ -201,8 +201,21 @@ def test_foxglove_server_is_its_own_process_on_the_packaged_port() -> None:
         ]
     nodes = graph_nodes(GraphConfig(foxglove=True, foxglove_port=0, namespace="/m2"))
     assert "foxglove_port:=0" in nodes[-1].ros_args("/m2")
-    with pytest.raises(ValueError, match=r"foxglove port must be in \[0, 65535\].*got 65536"):
+    with pytest.raises(ValueError) as err:
         GraphConfig(foxglove=True, foxglove_port=65536)
+    assert str(err.value) == (
+        "foxglove_port 65536: must be a whole number in [0, 65535] (TCP port of the WebSocket "
+        "server; 0 = a free port (logged))"
+    )
+
+
+def test_the_launch_files_foxglove_port_problem_names_its_argument() -> None:
+    from mwm_bringup.graph import foxglove_port_problem
+
+    assert foxglove_port_problem(8765, "foxglove_port:=") == ""
+    assert foxglove_port_problem("x", "foxglove_port:=").startswith(
+        "foxglove_port:='x': must be a whole number in [0, 65535]"
+    )
 
 
 def test_mwm_graph_foxglove_port_out_of_range_is_one_line(capsys: pytest.CaptureFixture) -> None:
@@ -210,4 +223,7 @@ def test_mwm_graph_foxglove_port_out_of_range_is_one_line(capsys: pytest.Capture
 
     assert main(["--foxglove-port", "70000"]) == 2
     err = capsys.readouterr().err
-    assert err == "mwm-graph: --foxglove-port must be in [0, 65535] (0 = a free one), got 70000\n"
+    assert err == (
+        "mwm-graph: --foxglove-port 70000: must be a whole number in [0, 65535] (TCP port of "
+        "the WebSocket server; 0 = a free port (logged))\n"
+    )
