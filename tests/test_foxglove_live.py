@@ -46,6 +46,25 @@ def decoded(c: FoxgloveClient, sub: int, cls: Any) -> list[Any]:
     return [deserialize_message(f[2], cls) for f in frames]
 
 
+def ros_topics(domain_id: int, expected: set[str]) -> dict[str, list[str]]:
+    """The graph's topics and types as a node of another process sees them (once ``expected``
+    are discovered)."""
+    import rclpy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    try:
+        node = rclpy.create_node("fx_topics_probe", context=ctx)
+        end = time.monotonic() + 10
+        while True:
+            topics = dict(node.get_topic_names_and_types())
+            if expected <= set(topics) or time.monotonic() > end:
+                return topics
+            time.sleep(0.1)  # DDS discovery has no event to wait on in rclpy
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
 def plant_samples(c: FoxgloveClient, sub: int) -> list[tuple[float, int]]:
     """(sim_time_s, states_published) of each plant diagnostics received."""
     out = []
@@ -86,6 +105,15 @@ def test_foxglove_streams_the_graph_and_its_client_drives(
             "every topic of the graph advertised",
         )
         assert c.subprotocol == "foxglove.sdk.v1"
+        # and every topic the graph has, as an outside node sees it, with its type
+        graph_topics = ros_topics(int(ros_env["ROS_DOMAIN_ID"]), set(GRAPH_TOPICS))
+        c.wait(
+            lambda: set(graph_topics) <= {ch["topic"] for ch in c.channels.values()},
+            5,
+            f"a channel for every topic of the graph: {sorted(graph_topics)}",
+        )
+        for topic, types in graph_topics.items():
+            assert types == [c.channel(topic)["schemaName"]], topic
         for topic, typ in GRAPH_TOPICS.items():
             ch = c.channel(topic)
             assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == (
