@@ -1,7 +1,8 @@
 """The emulator's node graph as data: one description for the launch file and for `mwm-graph`.
 
 ``graph_nodes(GraphConfig(...))`` returns the nodes of one machine (plant, controller or CAN
-bridge, scenario driver, recorder, the user-space CAN hub with ``can_hub``) with their
+bridge, scenario driver, recorder, the user-space CAN hub with ``can_hub``, the Foxglove
+WebSocket server with ``foxglove``) with their
 parameters and, in a namespace, the remapping of
 ``/clock`` to the namespace's own clock (``remappings``); ``launch/mwm_graph.launch.py`` turns
 them into launch_ros ``Node`` actions for ``ros2 launch``, and :mod:`mwm_bringup.run` starts the
@@ -13,6 +14,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from typing import Any
+
+from mwm_foxglove.params import SCHEMA as FOXGLOVE_SCHEMA
 
 DRIVE_MODES = ("normal", "optimal")
 CONTROLLERS = ("node", "can", "loop")
@@ -36,6 +39,22 @@ LOOP_MIRROR_PARAMETERS: dict[str, Any] = {
     "transmission_name": "0x000003000001A083",
     "forward_operator_input": False,
 }
+
+
+# --- Foxglove live view: foxglove_node's port parameter, its default and range (one place) ---
+FOXGLOVE_NODE = FOXGLOVE_SCHEMA.node_name
+FOXGLOVE_PORT: int = FOXGLOVE_SCHEMA["foxglove_port"].default
+
+
+def foxglove_port_problem(port: int, what: str = "foxglove_port") -> str:
+    """'' when ``port`` is a port foxglove_node takes, else one line naming ``what``."""
+    param = FOXGLOVE_SCHEMA["foxglove_port"]
+    try:
+        param.check(port)
+    except ValueError:
+        sep = "" if what.endswith("=") else " "  # the launch file's foxglove_port:=N
+        return f"{what}{sep}{port!r}: must be {param.allowed()} ({param.doc})"
+    return ""
 
 
 _NS_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
@@ -150,9 +169,15 @@ class GraphConfig:
     can_hub_port: int = 0  # > 0: start the user-space CAN hub on this loopback port
     # lockstep only: plant, controller and driver in one process with one executor
     compose: bool = False
+    # --- Foxglove live view (mwm_foxglove): a WebSocket server node in its own process ---
+    foxglove: bool = False
+    foxglove_port: int = FOXGLOVE_PORT
 
     def __post_init__(self) -> None:
         problem = namespace_problem(self.namespace)
+        if problem:
+            raise ValueError(problem)
+        problem = foxglove_port_problem(self.foxglove_port)
         if problem:
             raise ValueError(problem)
         if self.drive_mode not in ("", *DRIVE_MODES):
@@ -272,6 +297,9 @@ def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
         nodes.append(
             NodeSpec("mwm_bringup", "recorder_node", "recorder_node", {**sim, "output": cfg.record})
         )
+    if cfg.foxglove:  # Foxglove live view: its own process, never the plant's
+        fox = {"foxglove_port": cfg.foxglove_port}
+        nodes.append(NodeSpec("mwm_foxglove", FOXGLOVE_NODE, FOXGLOVE_NODE, fox))
     return composed(nodes, cfg.namespace) if cfg.compose else nodes
 
 

@@ -68,10 +68,12 @@ from mwm_common.shutdown import (
 from .graph import (
     COMPOSED,
     CONTROLLERS,
+    FOXGLOVE_PORT,
     HUB_NODE,
     GraphConfig,
     LockstepRefused,
     NodeSpec,
+    foxglove_port_problem,
     graph_nodes,
     namespace_problem,
     scenario_problem,
@@ -359,6 +361,10 @@ def _argument_problem(a: Any) -> str:
             "--compose runs the lockstep only (plant, controller and driver in one process); "
             "drop --real-time, or --compose"
         )
+    if a.foxglove_port is not None:
+        problem = foxglove_port_problem(a.foxglove_port, "--foxglove-port")
+        if problem:
+            return problem
     if a.analyze and not a.record:
         return "--analyze needs --record DIR (it analyses that recording)"
     if a.out and not a.analyze:
@@ -469,6 +475,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--no-health", action="store_true", help="no health monitor (no verdict, exit code)"
     )
+    # --- Foxglove live view (mwm_foxglove) ---
+    ap.add_argument(
+        "--foxglove",
+        action="store_true",
+        help=f"serve every topic to Foxglove / Lichtblick (ws://127.0.0.1:{FOXGLOVE_PORT})",
+    )
+    ap.add_argument(
+        "--foxglove-port",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"the Foxglove server's port (default {FOXGLOVE_PORT}; 0 = a free one); "
+        "implies --foxglove",
+    )
     a = ap.parse_args(argv)
     problem = _argument_problem(a)
     if problem:
@@ -487,6 +507,8 @@ def main(argv: list[str] | None = None) -> int:
             record=a.record,
             summary_file=a.summary_file,
             compose=a.compose,
+            foxglove=a.foxglove or a.foxglove_port is not None,
+            foxglove_port=FOXGLOVE_PORT if a.foxglove_port is None else a.foxglove_port,
         )
     except LockstepRefused:
         print(f"mwm-graph: {LOCKSTEP_REFUSAL.format(c=a.controller)}", file=sys.stderr)
