@@ -20,6 +20,7 @@ pytestmark = pytest.mark.ros_graph  # the node modules import rclpy
         "mwm_cycles.driver_node",
         "mwm_can_bridge.can_bridge_node",
         "mwm_bringup.recorder_node",
+        "mwm_foxglove.foxglove_node",
     ],
 )
 def test_node_module_imports_without_numba(module: str) -> None:
