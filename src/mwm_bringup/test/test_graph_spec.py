@@ -77,6 +77,21 @@ def test_launch_file_declares_every_config_field() -> None:
     assert keys == fields
 
 
+def test_readme_names_every_launch_argument() -> None:
+    """The root README's `ros2 launch` row lists the launch file's arguments, in its order."""
+    tree = ast.parse(LAUNCH.read_text())
+    args = next(
+        n
+        for n in tree.body
+        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "ARGS"
+    )
+    keys = [k.value for k in args.value.keys]  # type: ignore[union-attr]
+    readme = (LAUNCH.parents[3] / "README.md").read_text()
+    row = next(ln for ln in readme.splitlines() if ln.startswith("| `ros2 launch mwm_bringup"))
+    listed = row.split("(arguments: ", 1)[1].split(")", 1)[0].split(", ")
+    assert listed == keys
+
+
 def test_a_namespace_has_its_own_clock() -> None:
     assert clock_topic("") == clock_topic("/") == "/clock"
     assert clock_topic("/m2") == clock_topic("/m2/") == "/m2/clock"
