@@ -330,6 +330,26 @@ if [ "$part" = dev ]; then
 fi
 
 # ---------------------------------------------------------------------------------------------
+# 3b. The headless browser of the desk's browser test (tests only: not with --main)
+#     Debian's chromium + chromium-driver, installed with apt-get when missing (as root, quietly);
+#     MWM_NO_BROWSER=1 skips it (the browser test then fails with one line naming it).
+# ---------------------------------------------------------------------------------------------
+if [ "$part" = dev ] && [ "${MWM_NO_BROWSER:-0}" != 1 ] &&
+    ! { command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; }; then
+    if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
+        die "the desk's browser test needs Debian's chromium and chromium-driver: run 'sudo apt-get install -y chromium chromium-driver' (or MWM_NO_BROWSER=1 to skip)"
+    fi
+    log "apt-get: installing chromium and chromium-driver (the desk's browser test) ..."
+    t_apt=$(date +%s)
+    if ! { DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium chromium-driver >"$VENV/apt-install.log" 2>&1 ||
+        { apt-get update -q >>"$VENV/apt-install.log" 2>&1 &&
+            DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium chromium-driver >>"$VENV/apt-install.log" 2>&1; }; }; then
+        die "apt-get could not install chromium chromium-driver: $(tail -1 "$VENV/apt-install.log") (log: $VENV/apt-install.log)"
+    fi
+    log "chromium installed in $(($(date +%s) - t_apt)) s"
+fi
+
+# ---------------------------------------------------------------------------------------------
 # 4. Fix the wheels' CMake exports (wheels mode only)
 #    share/*/cmake/export_*__rosidl_generator_pyExport.cmake hard-code the include paths of the
 #    wheel build machine (/opt/python/cp3xx-cp3xx/...); point them at this venv's Python and numpy.

@@ -6,16 +6,17 @@ parameter come from mwm_bringup.graph, the same description `mwm-graph` starts a
 
 Arguments: namespace, scenario ('none' or '' = no driver), drive_mode (normal | optimal | '' =
 scenario's), lockstep (true: deterministic sim time; false: real time), compose (true: plant,
-controller and driver in one process, lockstep only: mwm_bringup.compose), controller (node | can |
-loop; can and loop need lockstep:=false), plant_params, controller_params, can_params (parameter
-files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel, can_bitrate
-(the bridges' bus; '' = --can-params file, else python-can's configuration, else the bridge's
-defaults: mwm_bringup.canbus), can_hub_port (start the user-space CAN hub on this port and point
-the bridges at it; 0 = no hub, -1 = a free port). In a namespace every node's /clock is
-remapped to <namespace>/clock, so that lockstep machines in two namespaces of one domain keep
-their own clocks. With a scenario, the launch shuts down when the driver exits; it also shuts
-down when any other node exits (a crash, a bad parameter or a CAN bus that does not open ends
-the run instead of leaving it hanging).
+controller and driver in one process, lockstep only: mwm_bringup.compose), controller (node |
+can | loop; can and loop need lockstep:=false), plant_params, controller_params, can_params
+(parameter files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel,
+can_bitrate (the bridges' bus; '' = --can-params file, else python-can's configuration, else the
+bridge's defaults: mwm_bringup.canbus), can_hub_port (start the user-space CAN hub on this port
+and point the bridges at it; 0 = no hub, -1 = a free port), desk (true: the live control desk,
+mwm_desk; real time and no scenario: lockstep:=false scenario:=none), desk_port. In a namespace
+every node's /clock is remapped to <namespace>/clock, so that lockstep machines in two
+namespaces of one domain keep their own clocks. With a scenario, the launch shuts down when the
+driver exits; it also shuts down when any other node exits (a crash, a bad parameter or a CAN
+bus that does not open ends the run instead of leaving it hanging).
 """
 
 from launch import LaunchDescription
@@ -28,6 +29,7 @@ from launch_ros.actions import Node
 from mwm_bringup.canbus import resolve_can_bus
 from mwm_bringup.graph import (
     COMPOSED,
+    DESK_PORT,
     GraphConfig,
     LockstepRefused,
     graph_nodes,
@@ -59,6 +61,9 @@ ARGS = {
     "can_channel": ("", "CAN channel of the bridges ('' = resolved)"),
     "can_bitrate": ("0", "bit rate of the bridges [bit/s] (0 = resolved)"),
     "can_hub_port": ("0", "start the user-space CAN hub on this port (0 = none, -1 = a free port)"),
+    # --- the live control desk (mwm_desk) ---
+    "desk": ("false", "true: serve the live control desk (needs lockstep:=false scenario:=none)"),
+    "desk_port": (str(DESK_PORT), "the desk's TCP port (http://127.0.0.1:PORT/)"),
 }
 
 LOCKSTEP_REFUSAL = (
@@ -81,6 +86,8 @@ def _nodes(context, *_args, **_kwargs):
             record=v["record"],
             summary_file=v["summary_file"],
             compose=v["compose"].lower() in ("true", "1", "yes"),
+            desk=v["desk"].lower() in ("true", "1", "yes"),
+            desk_port=int(v["desk_port"] or DESK_PORT),
         )
     except LockstepRefused:
         raise RuntimeError(LOCKSTEP_REFUSAL.format(c=v["controller"])) from None

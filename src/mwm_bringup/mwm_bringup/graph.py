@@ -38,6 +38,17 @@ LOOP_MIRROR_PARAMETERS: dict[str, Any] = {
 }
 
 
+# --- the live control desk (mwm_desk) ---
+DESK_PORT = 8080  # desk_node's default desk_port (mwm_desk.params: a test keeps them equal)
+DESK_LOCKSTEP = (
+    "the desk drives the machine in real time (a person cannot follow the lockstep's machine "
+    "time): add --real-time (lockstep:=false)"
+)
+DESK_DRIVER = (
+    "the desk replaces the scenario driver (both would command operator_input): drop the "
+    "scenario (--scenario none, scenario:=none)"
+)
+
 _NS_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
@@ -150,6 +161,9 @@ class GraphConfig:
     can_hub_port: int = 0  # > 0: start the user-space CAN hub on this loopback port
     # lockstep only: plant, controller and driver in one process with one executor
     compose: bool = False
+    # --- the live control desk (mwm_desk): a web page that commands the machine ---
+    desk: bool = False
+    desk_port: int = DESK_PORT
 
     def __post_init__(self) -> None:
         problem = namespace_problem(self.namespace)
@@ -165,6 +179,10 @@ class GraphConfig:
             raise LockstepRefused(
                 f"controller {self.controller} (an ECU on the CAN bus) runs in real time only"
             )
+        if self.desk and self.lockstep:
+            raise ValueError(DESK_LOCKSTEP)
+        if self.desk and self.driver:
+            raise ValueError(DESK_DRIVER)
         if self.compose and not self.lockstep:
             raise ValueError(
                 "compose runs the lockstep only (one process, one executor); in real time each "
@@ -272,6 +290,11 @@ def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
         nodes.append(
             NodeSpec("mwm_bringup", "recorder_node", "recorder_node", {**sim, "output": cfg.record})
         )
+    if cfg.desk:
+        desk: dict[str, Any] = {"desk_port": cfg.desk_port}
+        if cfg.plant_params:
+            desk["plant_params"] = cfg.plant_params
+        nodes.append(NodeSpec("mwm_desk", "desk_node", "desk_node", desk))
     return composed(nodes, cfg.namespace) if cfg.compose else nodes
 
 

@@ -68,6 +68,9 @@ from mwm_common.shutdown import (
 from .graph import (
     COMPOSED,
     CONTROLLERS,
+    DESK_DRIVER,
+    DESK_LOCKSTEP,
+    DESK_PORT,
     HUB_NODE,
     GraphConfig,
     LockstepRefused,
@@ -379,10 +382,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(prog="mwm-graph", description=doc_line(__doc__))
     ap.add_argument(
         "--scenario",
-        default="mode_b",
+        default=None,
         metavar="NAME|FILE",
         help="the driver's scenario: a shipped name (mwm-sim list) or a file; 'none' (or '') = "
-        "no driver (default mode_b)",
+        "no driver (default mode_b; none with --desk)",
     )
     ap.add_argument(
         "--drive-mode",
@@ -469,7 +472,34 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--no-health", action="store_true", help="no health monitor (no verdict, exit code)"
     )
+    # --- the live control desk (mwm_desk) ---
+    ap.add_argument(
+        "--desk",
+        action="store_true",
+        help="serve the live control desk (a web page that watches and drives the machine; "
+        "real time, instead of the scenario driver) on http://127.0.0.1:PORT/",
+    )
+    ap.add_argument(
+        "--desk-port",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"the desk's TCP port (default {DESK_PORT}; implies --desk)",
+    )
     a = ap.parse_args(argv)
+    if a.desk_port is not None:
+        a.desk = True
+    if a.desk and a.scenario is not None and a.scenario not in ("", "none"):
+        print(f"mwm-graph: --desk: {DESK_DRIVER}", file=sys.stderr)
+        return 2
+    if a.desk and not a.real_time:
+        print(f"mwm-graph: --desk: {DESK_LOCKSTEP}", file=sys.stderr)
+        return 2
+    if a.desk_port is not None and not 1 <= a.desk_port <= 65535:
+        print(f"mwm-graph: --desk-port must be in [1, 65535], got {a.desk_port}", file=sys.stderr)
+        return 2
+    if a.scenario is None:
+        a.scenario = "none" if a.desk else "mode_b"
     problem = _argument_problem(a)
     if problem:
         print(f"mwm-graph: {problem}", file=sys.stderr)
@@ -487,6 +517,8 @@ def main(argv: list[str] | None = None) -> int:
             record=a.record,
             summary_file=a.summary_file,
             compose=a.compose,
+            desk=a.desk,
+            desk_port=a.desk_port if a.desk_port is not None else DESK_PORT,
         )
     except LockstepRefused:
         print(f"mwm-graph: {LOCKSTEP_REFUSAL.format(c=a.controller)}", file=sys.stderr)
@@ -540,6 +572,8 @@ def main(argv: list[str] | None = None) -> int:
         from .monitor import GraphMonitor
 
         monitor = GraphMonitor(cfg.namespace, Health(lockstep=cfg.lockstep))
+    if cfg.desk:
+        print(f"mwm-graph: the desk: http://127.0.0.1:{cfg.desk_port}/", flush=True)
     res = RunResult()
     try:
         code = run_graph(

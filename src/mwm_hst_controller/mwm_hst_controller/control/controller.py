@@ -28,22 +28,23 @@ from .signals import (
 )
 from .stroke import StrokeMonitor
 
-_FLOAT_FIELDS_01 = ("accelerator_pedal", "brake_pedal")
+# the continuous operator inputs and their ranges [1]: what validate_operator accepts (and what
+# a commander such as mwm_desk saturates its inputs to before it publishes them)
+OPERATOR_RANGES: dict[str, tuple[float, float]] = {
+    "accelerator_pedal": (0.0, 1.0),
+    "joystick": (-1.0, 1.0),
+    "brake_pedal": (0.0, 1.0),
+}
 
 
 def validate_operator(op: OperatorCommand) -> None:
     """Raise ``ValueError`` for NaN/inf or out-of-range operator inputs."""
-    for name in _FLOAT_FIELDS_01:
+    for name, (lo, hi) in OPERATOR_RANGES.items():
         v = getattr(op, name)
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             raise ValueError(f"operator input '{name}' is not a finite number: {v!r}")
-        if not 0.0 <= v <= 1.0:
-            raise ValueError(f"operator input '{name}' = {v} outside [0, 1]")
-    j = op.joystick
-    if isinstance(j, bool) or not isinstance(j, int | float) or not math.isfinite(j):
-        raise ValueError(f"operator input 'joystick' is not a finite number: {j!r}")
-    if not -1.0 <= j <= 1.0:
-        raise ValueError(f"operator input 'joystick' = {j} outside [-1, 1]")
+        if not lo <= v <= hi:
+            raise ValueError(f"operator input '{name}' = {v} outside [{lo:g}, {hi:g}]")
     if op.direction not in (-1, 0, 1):
         raise ValueError(f"operator input 'direction' = {op.direction} not in -1/0/1")
     if op.drive_mode not in (DRIVE_MODE_NORMAL, DRIVE_MODE_OPTIMAL):

@@ -71,6 +71,17 @@ ENV_INPUTS = (L.U_SLOPE, L.U_C1, L.U_C2, L.U_C3, L.U_FR, L.U_FLOAD, L.U_PAYLOAD)
 MAX_SLOPE_RAD = 0.6  # about 68 %: the largest body.max_slope_rad (limits.check_environment)
 
 
+def environment_ranges(p: np.ndarray) -> dict[str, tuple[float, float]]:
+    """The range of each numeric field of ``set_environment`` (SI; a work_environment outside
+    it is rejected); ``limits.check_environment`` then checks the combination."""
+    return {
+        "slope": (-MAX_SLOPE_RAD, MAX_SLOPE_RAD),
+        "rolling_resistance": (-1.0, 0.6),  # < 0: the terrain's
+        "loading_force": (0.0, 2.0e5),
+        "payload_mass": (0.0, 5.0 * float(p[L.P_B_M])),
+    }
+
+
 def _in_range(name: str, value: Any, lo: float, hi: float) -> float:
     v = finite(name, value)
     if not lo <= v <= hi:
@@ -174,11 +185,12 @@ class Plant:
         payload and slope, a slope the machine can stand on with that payload there)."""
         new = self.u.copy()
         surf = self.surface
+        ranges = environment_ranges(self.p)
         new_faults = self.scenario_faults
         if faults is not None:
             new_faults = format_faults(parse_faults(faults))  # FaultError names a bad fault
         if slope is not None:
-            new[L.U_SLOPE] = _in_range("slope", slope, -MAX_SLOPE_RAD, MAX_SLOPE_RAD)
+            new[L.U_SLOPE] = _in_range("slope", slope, *ranges["slope"])
         if surface is not None:
             t = terrain(str(surface))
             surf = t.name
@@ -186,12 +198,12 @@ class Plant:
             new[L.U_C1], new[L.U_C2], new[L.U_C3] = bk.c1, bk.c2, bk.c3
             new[L.U_FR] = t.rolling_resistance
         if rolling_resistance is not None:
-            fr = _in_range("rolling_resistance", rolling_resistance, -1.0, 0.6)
+            fr = _in_range("rolling_resistance", rolling_resistance, *ranges["rolling_resistance"])
             new[L.U_FR] = fr if fr >= 0.0 else terrain(surf).rolling_resistance
         if loading_force is not None:
-            new[L.U_FLOAD] = _in_range("loading_force", loading_force, 0.0, 2.0e5)
+            new[L.U_FLOAD] = _in_range("loading_force", loading_force, *ranges["loading_force"])
         if payload_mass is not None:
-            new[L.U_PAYLOAD] = _in_range("payload_mass", payload_mass, 0.0, 5.0 * self.p[L.P_B_M])
+            new[L.U_PAYLOAD] = _in_range("payload_mass", payload_mass, *ranges["payload_mass"])
         check_environment(float(new[L.U_SLOPE]), surf, float(new[L.U_PAYLOAD]), self.p)
         self.u[:] = new
         self.surface = surf
