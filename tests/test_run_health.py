@@ -123,6 +123,13 @@ def test_controller_input_timeouts_count_transitions() -> None:
         h.add(i, name, {"operator_input_received": received, "operator_input_timeout": timeout})
     # before the first operator input the timeout flag is no timeout; then one rise
     assert h.figures()["controller_input_timeouts"] == 1
+    # live, the controller's key holds the count of inputs received (its topic counter)
+    h = Health(lockstep=False)
+    for i, (received, timeout) in enumerate(
+        [("0", "False"), ("0", "False"), ("186", "False"), ("186", "True"), ("190", "False")]
+    ):
+        h.add(i, name, {"operator_input_received": received, "operator_input_timeout": timeout})
+    assert h.figures()["controller_input_timeouts"] == 1
 
 
 def test_bounds_are_documented_once() -> None:

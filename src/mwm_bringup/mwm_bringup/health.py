@@ -184,7 +184,9 @@ class Health:
                     now = s.values.get("operator_input_timeout", "False")
                     if now == "True" and before == "False":
                         input_timeouts += 1
-                    if s.values.get("operator_input_received") == "True":
+                    # "True"/"False", or the count of operator inputs received (the
+                    # controller's per-topic counter has the same key): any input yet
+                    if s.values.get("operator_input_received", "False") not in ("False", "0"):
                         before = now
         pv = plant[-1].values if plant else {}
         lost = 0

@@ -160,9 +160,9 @@ def plot_unit(signals: tuple[Signal, ...]) -> str:
     return units.pop()
 
 
-def values_of(latest: Mapping[str, Message | None]) -> dict[str, Any]:
-    """``{key: raw value}`` of every signal from the latest message of each topic (None where
-    no message came yet)."""
+def values_of(latest: Mapping[str, Any]) -> dict[str, Any]:
+    """``{key: raw value}`` of every signal from the latest message of each topic (a dataclass
+    or an rclpy message: the same field names; None where no message came yet)."""
     out: dict[str, Any] = {}
     for s in VALUES:
         msg = latest.get(s.topic)

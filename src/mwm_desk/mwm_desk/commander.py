@@ -109,7 +109,7 @@ class Commander:
     def __init__(
         self,
         limits: EnvironmentLimits,
-        timeout_s: float = 0.5,
+        timeout_s: float = 1.0,
         now: Callable[[], float] | None = None,
     ) -> None:
         import time

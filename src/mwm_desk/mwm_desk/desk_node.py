@@ -34,7 +34,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
 from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, run_node
-from mwm_common.ros_messages import from_msg, to_msg
+from mwm_common.ros_messages import to_msg
 from mwm_common.ros_params import declare
 from mwm_interfaces.msg import (
     ActuatorCommand,
@@ -111,8 +111,9 @@ class DeskNode(Node):
             ("actuator_command", ActuatorCommand),
             ("controller_status", ControllerStatus),
         ):
+            # the rclpy message as it is: Telemetry reads its fields by name when it samples
             self.create_subscription(
-                cls, topic, lambda m, t=topic: self.telemetry.add(t, from_msg(m)), sensor
+                cls, topic, lambda m, t=topic: self.telemetry.add(t, m), sensor
             )
         self.create_subscription(
             DiagnosticArray, "diagnostics", self._on_diagnostics, QoSProfile(depth=200)
@@ -145,7 +146,13 @@ class DeskNode(Node):
 
         app = FastAPI()
         build(self)
-        ui.run_with(app, title="mwm-hil desk", show_welcome_message=False, reconnect_timeout=2.0)
+        ui.run_with(
+            app,
+            title="mwm-hil desk",
+            show_welcome_message=False,
+            reconnect_timeout=10.0,  # a page stalled for a while (a loaded machine) keeps its state
+            binding_refresh_interval=None,  # no bindings: the page's timer updates it
+        )
         config = uvicorn.Config(app, log_level="warning", ws="wsproto", lifespan="on")
         self.server = uvicorn.Server(config)
         self._stopping = False

@@ -32,6 +32,7 @@ from .telemetry import LEVELS, Telemetry
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e")
 LEVEL_COLOURS = {0: "positive", 1: "warning", 2: "negative", 3: "grey"}
 BEAT_MS = 100  # the page's heartbeat period
+DIRECTIONS = {1: "F", 0: "N", -1: "R"}
 
 
 def slug(title: str) -> str:
@@ -112,7 +113,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                         {0: "normal", 1: "optimal"}, value=o.drive_mode, on_change=op("drive_mode")
                     ).props('data-control="drive_mode" dense')
                     controls["direction"] = ui.toggle(
-                        {1: "F", 0: "N", -1: "R"}, value=o.direction, on_change=op("direction")
+                        DIRECTIONS, value=o.direction, on_change=op("direction")
                     ).props('data-control="direction" dense')
                     for name, text in (
                         ("accelerator_pedal", "accelerator pedal"),
@@ -359,7 +360,13 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                 plot.data = data
                 plot.update()
             commanding = cmd.commanding()
-            commander_badge.set_text("desk commands" if commanding else "held: no page commands")
+            o = cmd.operator
+            commander_badge.set_text(
+                f"desk commands: {DIRECTIONS[o.direction]}, pedal {o.accelerator_pedal:.2f}, "
+                f"joystick {o.joystick:.2f}, brake {o.brake_pedal:.2f}"
+                if commanding
+                else "held: no page commands"
+            )
             commander_badge.props(f"color={'positive' if commanding else 'grey'}")
             now = time.monotonic()
             if now - state["last_health"] >= 1.0:

@@ -33,9 +33,10 @@ SCHEMA = Schema(
         ),
         Param(
             "commander_timeout_s",
-            0.3,
+            1.0,
             "no heartbeat from any open page for this long: the desk stops publishing "
-            "operator_input (the controller then holds the machine) and resets its controls",
+            "operator_input (the controller then holds the machine) and resets its controls; "
+            "the page beats every 0.1 s",
             "s",
             0.1,
             5.0,

@@ -1,9 +1,10 @@
 """What the desk shows, gathered from the graph's messages (no ROS).
 
-The node hands every message over as an ``mwm_common.messages`` dataclass (:meth:`add`,
-from its ROS thread) and every diagnostics status as (name, level, message, values)
-(:meth:`add_status`); the page reads copies (:meth:`snapshot`, :meth:`plot_data`) from its
-own thread.
+The node hands every message over as it came (:meth:`add`, from its ROS thread: an rclpy
+message or an ``mwm_common.messages`` dataclass, which have the same field names; it is read
+only when sampled, so a message costs the callback nothing more) and every diagnostics status
+as (name, level, message, values) (:meth:`add_status`); the page reads copies
+(:meth:`values`, :meth:`plot_data`, :meth:`history`) from its own thread.
 
 - the latest message of each topic (the live values);
 - the plotted signals sampled at ``rate_hz`` of machine time over the last ``window_s`` (the
@@ -24,7 +25,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mwm_bringup.health import Health
-from mwm_common.messages import MachineState, Message
 
 from .catalogue import PLOTS, PLOTTED, PRIMARY, TOPICS, values_of
 
@@ -47,7 +47,7 @@ class Telemetry:
     window_s: float = 30.0
     rate_hz: float = 10.0
     lockstep: bool = False
-    latest: dict[str, Message | None] = field(default_factory=dict)
+    latest: dict[str, Any] = field(default_factory=dict)
     statuses: dict[str, NodeStatus] = field(default_factory=dict)
     received: dict[str, int] = field(default_factory=dict)
 
@@ -64,13 +64,14 @@ class Telemetry:
         self.received = dict.fromkeys(TOPICS, 0)
 
     # ------------------------------------------------------------------ input
-    def add(self, topic: str, msg: Message) -> None:
+    def add(self, topic: str, msg: Any) -> None:
+        """The latest message of ``topic`` (a MachineState samples the plots)."""
         with self._lock:
             self.latest[topic] = msg
             self.received[topic] = self.received.get(topic, 0) + 1
-            if topic != PRIMARY or not isinstance(msg, MachineState):
+            if topic != PRIMARY:
                 return
-            t = msg.sim_time
+            t = float(msg.sim_time)
             if t < self._next_sample - 1.0 / self.rate_hz:  # machine time went back: a reset
                 self._t.clear()
                 for d in self._series.values():
