@@ -90,6 +90,12 @@ def _recorder_table() -> str:
     return SCHEMA.markdown_table()
 
 
+def _desk_table() -> str:
+    from mwm_desk.params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
 def _fault_catalogue() -> str:
     from mwm_common.faults import markdown_table
 
@@ -148,6 +154,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_cycles/README.md", _plot_signals, "plot signals"),
     Doc("src/mwm_bringup/README.md", _recorder_table, "recorder_node parameters"),
     Doc("src/mwm_bringup/README.md", _health_table, "health bounds"),
+    Doc("src/mwm_desk/README.md", _desk_table, "desk_node parameters"),
     Doc("README.md", _explain_mode_b, "main job explanation"),
     Doc("src/mwm_cycles/README.md", _explain_mode_b, "main job explanation"),
 ]

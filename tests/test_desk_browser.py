@@ -61,7 +61,7 @@ def browser() -> Any:
     opts = webdriver.ChromeOptions()
     opts.binary_location = shutil.which("chromium") or ""
     for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
-              "--window-size=1500,1250", "--disable-gpu"):  # fmt: skip
+              "--window-size=1500,1500", "--disable-gpu"):  # fmt: skip
         opts.add_argument(a)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     return webdriver.Chrome(options=opts, service=Service(shutil.which("chromedriver")))

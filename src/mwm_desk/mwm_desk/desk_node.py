@@ -105,15 +105,18 @@ class DeskNode(Node):
         self._record_lock = threading.Lock()
         self.sock = bind(values["desk_host"], int(values["desk_port"]))
 
+        # raw (serialised) messages: a callback only keeps the latest bytes; they are decoded
+        # plot_rate_hz times a second (_sample), not at the topics' 100 Hz
         sensor = qos_profile_sensor_data
-        for topic, cls in (
-            ("machine_state", MachineState),
-            ("actuator_command", ActuatorCommand),
-            ("controller_status", ControllerStatus),
-        ):
-            # the rclpy message as it is: Telemetry reads its fields by name when it samples
+        self._raw: dict[str, bytes] = {}
+        self._types = {
+            "actuator_command": ActuatorCommand,
+            "controller_status": ControllerStatus,
+            "machine_state": MachineState,  # last: a sample takes the others' latest
+        }
+        for topic, cls in self._types.items():
             self.create_subscription(
-                cls, topic, lambda m, t=topic: self.telemetry.add(t, m), sensor
+                cls, topic, lambda m, t=topic: self._raw.__setitem__(t, m), sensor, raw=True
             )
         self.create_subscription(
             DiagnosticArray, "diagnostics", self._on_diagnostics, QoSProfile(depth=200)
@@ -128,6 +131,7 @@ class DeskNode(Node):
         self._env_sent = 0.0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / values["publish_rate_hz"], self._publish, clock=steady)
+        self.create_timer(1.0 / self.rate_hz, self._sample, clock=steady)
         self.create_timer(0.5, self._watch_server, clock=steady)
         self._start_server()
         url_host = values["desk_host"] if values["desk_host"] != "0.0.0.0" else "127.0.0.1"
@@ -150,7 +154,8 @@ class DeskNode(Node):
             app,
             title="mwm-hil desk",
             show_welcome_message=False,
-            reconnect_timeout=10.0,  # a page stalled for a while (a loaded machine) keeps its state
+            # socket.io pings every 24 s, 12 s to answer: a loaded machine keeps its pages
+            reconnect_timeout=30.0,
             binding_refresh_interval=None,  # no bindings: the page's timer updates it
         )
         config = uvicorn.Config(app, log_level="warning", ws="wsproto", lifespan="on")
@@ -181,6 +186,14 @@ class DeskNode(Node):
             self._env_generation = gen
             self._env_sent = now
             self.pub_env.publish(to_msg(self.commander.environment(ns)))
+
+    def _sample(self) -> None:
+        from rclpy.serialization import deserialize_message
+
+        raw, self._raw = self._raw, {}
+        latest = {t: deserialize_message(raw[t], cls) for t, cls in self._types.items() if t in raw}
+        if latest:
+            self.telemetry.update(latest)
 
     def _on_diagnostics(self, msg: Any) -> None:
         now = time.monotonic()

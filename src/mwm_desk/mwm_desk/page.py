@@ -16,6 +16,7 @@ commander's, :mod:`.commander`) and shows:
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import time
@@ -33,6 +34,30 @@ COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e")
 LEVEL_COLOURS = {0: "positive", 1: "warning", 2: "negative", 3: "grey"}
 BEAT_MS = 100  # the page's heartbeat period
 DIRECTIONS = {1: "F", 0: "N", -1: "R"}
+
+
+# appends new samples to the page's uPlot charts (NiceGUI's getElement: the Vue component,
+# .chart its uPlot) and keeps the last `window` seconds; a reset (time back) starts afresh;
+# data-t0 / data-t1 on the plot tell the machine time it spans (browser tests)
+APPEND_JS = """
+window.mwmDeskAppend = (updates, window) => {
+  for (const [id, cols] of Object.entries(updates)) {
+    const el = getElement(id);
+    const chart = el && el.chart;
+    if (!chart || !cols[0].length) continue;
+    const old = chart.data;
+    const last = old[0].length ? old[0][old[0].length - 1] : -Infinity;
+    let data = cols[0][0] > last ? old.map((s, i) => Array.from(s).concat(cols[i])) : cols;
+    const t1 = data[0][data[0].length - 1];
+    let k = 0;
+    while (k < data[0].length - 1 && data[0][k] < t1 - window - 1e-6) k++;
+    data = data.map((s) => s.slice(k));
+    chart.setData(data);
+    el.$el.dataset.t0 = data[0][0].toFixed(2);
+    el.$el.dataset.t1 = t1.toFixed(2);
+  }
+};
+"""
 
 
 def slug(title: str) -> str:
@@ -82,6 +107,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
 
     @ui.page("/", title="mwm-hil desk")
     def index() -> None:  # noqa: C901 - one page, built top to bottom
+        ui.add_head_html(f"<script>{APPEND_JS}</script>")
         ui.query("body").classes("bg-grey-2")
         notes = ui.label("").classes("text-caption text-orange-9").props('data-role="notes"')
 
@@ -278,8 +304,9 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             opts = {
                                 "title": f"{title} [{plot_unit(sigs)}]",
                                 "scales": {"x": {"time": False}},
-                                "legend": {"show": True},
+                                "legend": {"show": True, "live": False},
                                 "cursor": {"show": False},
+                                "axes": [{}, {"size": 52}],
                                 "series": [
                                     {"label": "t [s]"},
                                     *(
@@ -289,8 +316,8 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                                 ],
                             }
                             plots[title] = (
-                                ui.uplot(opts, [[] for _ in range(len(sigs) + 1)])
-                                .classes("w-full h-40")
+                                ui.uplot(opts, tele.plot_data(title))
+                                .classes("w-full h-56")
                                 .props(f'data-plot="{slug(title)}"')
                             )
                 with ui.card().classes("w-full p-1"):
@@ -313,6 +340,8 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                         "title": "velocity [km/h] over distance [m]",
                         "scales": {"x": {"time": False}},
                         "cursor": {"show": False},
+                        "legend": {"show": True, "live": False},
+                        "axes": [{}, {"size": 52}],
                         "series": [
                             {"label": "distance [m]"},
                             {"label": "this run", "stroke": COLOURS[0], "spanGaps": True},
@@ -327,6 +356,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
 
         # ---------------------------------------------------------------- updates
         state = {"generation": cmd.generation, "last_health": 0.0, "ref": None, "hist_n": -1}
+        sent: dict[str, float] = {}  # per plot: the machine time of the last sample sent
 
         def sync_operator() -> None:
             o = cmd.operator
@@ -353,12 +383,17 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                     lab.set_text(text)
             slope = cmd.environment_now.slope
             slope_label.set_text(f"slope {slope:.3f} rad ({100 * math.tan(slope):.1f} %)")
+            # only the new samples go to the page; it appends them and drops what left the
+            # window (a whole window per plot at 10 Hz is megabytes a second: a loaded machine
+            # then cannot keep the websocket alive)
+            updates = {}
             for title, plot in plots.items():
-                data = tele.plot_data(title)
-                if data[0]:
-                    plot.props(f'data-t0="{data[0][0]:.2f}" data-t1="{data[0][-1]:.2f}"')
-                plot.data = data
-                plot.update()
+                cols = tele.plot_since(title, sent.get(title))
+                if cols[0]:
+                    sent[title] = cols[0][-1]
+                    updates[str(plot.id)] = cols
+            if updates:
+                ui.run_javascript(f"mwmDeskAppend({json.dumps(updates)}, {tele.window_s})")
             commanding = cmd.commanding()
             o = cmd.operator
             commander_badge.set_text(

@@ -17,6 +17,7 @@ as (name, level, message, values) (:meth:`add_status`); the page reads copies
 
 from __future__ import annotations
 
+import bisect
 import threading
 import time
 from collections import deque
@@ -65,32 +66,50 @@ class Telemetry:
 
     # ------------------------------------------------------------------ input
     def add(self, topic: str, msg: Any) -> None:
-        """The latest message of ``topic`` (a MachineState samples the plots)."""
+        """The latest message of ``topic``; a MachineState is sampled into the plots when it
+        is ``1 / rate_hz`` of machine time after the last sample (a full-rate stream)."""
         with self._lock:
-            self.latest[topic] = msg
-            self.received[topic] = self.received.get(topic, 0) + 1
-            if topic != PRIMARY:
-                return
-            t = float(msg.sim_time)
-            if t < self._next_sample - 1.0 / self.rate_hz:  # machine time went back: a reset
-                self._t.clear()
-                for d in self._series.values():
-                    d.clear()
-                self._history = {k: [] for k in self._history}
-                self._next_sample = self._next_history = -1.0
-            if t >= self._next_sample:
-                self._next_sample = max(t, self._next_sample) + 1.0 / self.rate_hz - 1e-9
-                self._t.append(t)
-                for s in PLOTTED:
-                    m = self.latest.get(s.topic)
-                    self._series[s.key].append(
-                        None if m is None else round(s.display(getattr(m, s.field)), 4)
-                    )
-            if t >= self._next_history:
-                self._next_history = max(t, self._next_history) + 1.0 / HISTORY_HZ - 1e-9
-                self._history["t"].append(t)
-                for k in HISTORY_KEYS:
-                    self._history[k].append(float(getattr(msg, k)))
+            self._take(topic, msg)
+            if topic == PRIMARY:
+                self._sample(float(msg.sim_time), grid=True)
+
+    def update(self, latest: Mapping[str, Any]) -> None:
+        """The latest message of each topic in ``latest`` at once, and one sample of the plots
+        (the caller calls this ``rate_hz`` times a second: desk_node's timer); a machine state
+        with the machine time of the last sample is not sampled again."""
+        with self._lock:
+            for topic, msg in latest.items():
+                self._take(topic, msg)
+            state = latest.get(PRIMARY)
+            if state is not None:
+                self._sample(float(state.sim_time), grid=False)
+
+    def _take(self, topic: str, msg: Any) -> None:
+        self.latest[topic] = msg
+        self.received[topic] = self.received.get(topic, 0) + 1
+
+    def _sample(self, t: float, grid: bool) -> None:
+        msg = self.latest[PRIMARY]
+        if t < self._next_sample - 1.0 / self.rate_hz:  # machine time went back: a reset
+            self._t.clear()
+            for d in self._series.values():
+                d.clear()
+            self._history = {k: [] for k in self._history}
+            self._next_sample = self._next_history = -1.0
+        last = self._t[-1] if self._t else None
+        if (t >= self._next_sample) if grid else (t != last):
+            self._next_sample = max(t, self._next_sample) + 1.0 / self.rate_hz - 1e-9
+            self._t.append(t)
+            for s in PLOTTED:
+                m = self.latest.get(s.topic)
+                self._series[s.key].append(
+                    None if m is None else round(s.display(getattr(m, s.field)), 4)
+                )
+        if t >= self._next_history:
+            self._next_history = max(t, self._next_history) + 1.0 / HISTORY_HZ - 1e-9
+            self._history["t"].append(t)
+            for k in HISTORY_KEYS:
+                self._history[k].append(float(getattr(msg, k)))
 
     def add_status(
         self, name: str, level: int, message: str, values: Mapping[str, str], wall: float
@@ -111,6 +130,16 @@ class Telemetry:
         """uPlot's data of one plot: [machine times, series...] over the window."""
         with self._lock:
             return [list(self._t), *(list(self._series[s.key]) for s in PLOTS[title])]
+
+    def plot_since(self, title: str, after: float | None) -> list[list[float | None]]:
+        """The samples of one plot later than machine time ``after`` (all of them after a
+        reset: machine time went back below ``after``): what a page appends to its plot."""
+        with self._lock:
+            ts = list(self._t)
+            k = 0
+            if after is not None and ts and ts[-1] >= after:
+                k = bisect.bisect_right(ts, after)
+            return [ts[k:], *(list(self._series[s.key])[k:] for s in PLOTS[title])]
 
     def history(self) -> dict[str, list[float]]:
         with self._lock:

@@ -58,3 +58,9 @@ def test_plots_keep_the_window_at_the_rate_and_restart_with_the_machine() -> Non
     assert len(h["t"]) == 81  # 2 Hz over 40 s
     tele.add("machine_state", MachineState(sim_time=0.0))  # a plant reset: machine time back
     assert tele.plot_data("Vehicle speed")[0] == [0.0]
+    # desk_node's way: the latest of each topic, one sample per call; a state seen before
+    # (the plant stands still) is not sampled again
+    for t in (0.1, 0.2, 0.2, 0.31):
+        tele.update({"machine_state": MachineState(sim_time=t, velocity=1.0)})
+    t, v = tele.plot_data("Vehicle speed")
+    assert t == [0.0, 0.1, 0.2, 0.31] and v[1:] == [3.6, 3.6, 3.6]
