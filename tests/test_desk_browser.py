@@ -14,6 +14,7 @@ saves a screenshot (MWM_DESK_SCREENSHOT=PATH: there; src/mwm_desk/doc/desk.png i
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
@@ -76,6 +77,8 @@ def test_desk_drives_the_machine_with_the_mouse(procs: ProcessGroup, tmp_path: P
         [sys.executable, "-m", "mwm_bringup.run", "--real-time", "--desk-port", str(port),
          "--duration", "120"],
         name="mwm-graph",
+        cwd=tmp_path,  # the record button's recordings: tmp_path/out/desk/desk-*
+        env={**procs.env, "MWM_GRAPH_VERBOSE": "1"},  # every node's output: the watchdog's
     )  # fmt: skip
     graph.wait_for_line("desk_node as", 60)
     drv = browser()
@@ -102,7 +105,10 @@ def test_desk_drives_the_machine_with_the_mouse(procs: ProcessGroup, tmp_path: P
                 return
             except AssertionError:
                 continue
-        raise AssertionError(f"the desk did not take {what}: {commander()!r}")
+        drv.save_screenshot(str(tmp_path / "not-taken.png"))
+        raise AssertionError(
+            f"the desk did not take {what}: {commander()!r} (page: {tmp_path}/not-taken.png)"
+        )
 
     def click_at(control: str, frac: float) -> None:
         """A click on a slider's track at ``frac`` of its width."""
@@ -204,28 +210,54 @@ def test_desk_drives_the_machine_with_the_mouse(procs: ProcessGroup, tmp_path: P
             f"the plant at the slope {theta} rad",
         )
 
+        # a fault from the panel (the catalogue's first: engine_speed.stuck), then clear all
+        css('[data-role="fault_inject"]').click()
+        wait_for(lambda: signal("active_faults") == "engine_speed.stuck", 10, "the fault active")
+        css('[data-role="fault_clear_all"]').click()
+        wait_for(lambda: signal("active_faults") == "none", 10, "the fault cleared")
+
+        # record and stop: a closed rosbag2 folder with the machine's states in it
+        css('[data-role="record"]').click()
+        wait_for(lambda: "recording to" in css('[data-role="record_state"]').text, 10, "rec")
+        folder = Path(css('[data-role="record_state"]').text.split("recording to ")[1])
+        log = tmp_path / f"{folder}.log"  # the desk's recorder_node's output
+        wait_for(lambda: "first message on /machine_state" in log.read_text(), 20, "recording")
+        t_rec = float(css(plot).get_attribute("data-t1") or 0)
+        wait_for(  # a second of machine time in the recording
+            lambda: float(css(plot).get_attribute("data-t1") or 0) >= t_rec + 1.0, 10, "1 s"
+        )
+        css('[data-role="record"]').click()
+        wait_for(lambda: "(exit 0)" in css('[data-role="record_state"]').text, 20, "closed")
+        counts = json.loads((tmp_path / folder / "record_counts.json").read_text())
+        assert counts["/machine_state"] >= 50, counts  # 100 Hz for more than a second
+
         shot = Path(os.environ.get("MWM_DESK_SCREENSHOT", tmp_path / "desk.png"))
+        drv.execute_script("window.scrollTo(0, 0)")
         drv.save_screenshot(str(shot))
         assert shot.stat().st_size > 10_000
 
         # the page goes away: a lost commander; the controller's watchdog holds the machine
+        timeout_line = "no operator input for"
+
+        def timeouts() -> int:
+            return sum(timeout_line in line for line in graph.lines)
+
+        before = timeouts()
         drv.get("about:blank")
-        open_desk_after = time.monotonic() + 3.0
-        while time.monotonic() < open_desk_after:
-            time.sleep(0.1)  # longer than commander_timeout_s + the controller's 1 s timeout
+        wait_for(lambda: timeouts() > before, 15, "the controller's operator_input timeout")
         open_desk()
         seen: list[str] = []
 
-        def health_says(text: str) -> bool:
+        def health_count(what: str) -> int:
             seen.append(css('[data-role="health"]').text)
-            return text in seen[-1]
+            return int(seen[-1].split(what)[1].split(",")[0].split(";")[0])
 
         try:
-            wait_for(lambda: health_says("operator input timeouts 1,"), 15, "the watchdog")
+            wait_for(lambda: health_count("operator input timeouts ") >= 1, 15, "the health")
         except AssertionError:
             raise AssertionError(f"no operator_input timeout in {seen[-1:]}") from None
-        losses = int(css('[data-role="health"]').text.split(" commander losses")[0].split()[-1])
-        assert losses >= 1
+        assert int(seen[-1].split(" commander losses")[0].split()[-1]) >= 1
+        # the controls came back held: N
         active = css('[data-control="direction"]').find_element(
             By.CSS_SELECTOR, "button[aria-pressed='true']"
         )
@@ -235,5 +267,5 @@ def test_desk_drives_the_machine_with_the_mouse(procs: ProcessGroup, tmp_path: P
         assert errors == [], errors
     finally:
         drv.quit()
-    assert graph.running, graph.output
+    assert graph.running(), graph.output
     assert graph.stop(timeout=15) in (0, 130, 3), graph.output

@@ -157,6 +157,9 @@ class DeskNode(Node):
             # socket.io pings every 24 s, 12 s to answer: a loaded machine keeps its pages
             reconnect_timeout=30.0,
             binding_refresh_interval=None,  # no bindings: the page's timer updates it
+            # no Tailwind runtime in the browser (it rescans the page on every change: a
+            # loaded machine's browser then misses the heartbeat); Quasar classes and styles
+            tailwind=False,
         )
         config = uvicorn.Config(app, log_level="warning", ws="wsproto", lifespan="on")
         self.server = uvicorn.Server(config)

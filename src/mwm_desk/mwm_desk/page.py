@@ -116,19 +116,19 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                 notes.set_text(out.note)
 
         # ---------------------------------------------------------------- health
-        with ui.row().classes("w-full items-center gap-2"):
+        with ui.row().classes("items-center").style("width:100%; gap:0.5rem"):
             ui.label("mwm-hil desk").classes("text-h6")
             commander_badge = ui.badge("held").props('data-role="commander"')
             verdict_badge = ui.badge("health -").props('data-role="verdict"')
             health_line = ui.label("").classes("text-caption").props('data-role="health"')
-        node_row = ui.row().classes("w-full gap-1").props('data-role="nodes"')
+        node_row = ui.row().style("width:100%; gap:0.25rem").props('data-role="nodes"')
         node_chips: dict[str, Any] = {}
 
         controls: dict[str, Any] = {}
-        with ui.row().classes("w-full no-wrap items-start gap-2"):
+        with ui.row().classes("no-wrap items-start").style("width:100%; gap:0.5rem"):
             # ------------------------------------------------------------ controls
-            with ui.column().classes("w-80 gap-1"):
-                with ui.card().classes("w-full"):
+            with ui.column().style("width:20rem; gap:0.25rem"):
+                with ui.card().style("width:100%"):
                     ui.label("Operator").classes("text-subtitle2")
 
                     def op(name: str) -> Callable[[Any], None]:
@@ -151,12 +151,12 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                         controls[name] = ui.slider(
                             min=lo, max=hi, step=0.01, value=getattr(o, name), on_change=op(name)
                         ).props(f'data-control="{name}" label')
-                    with ui.row().classes("gap-1"):
+                    with ui.row().style("gap:0.25rem"):
                         for name, text in (("gear_down", "gear -"), ("gear_up", "gear +")):
                             ui.button(text, on_click=lambda _e, n=name: show(cmd.pulse(n))).props(
                                 f'data-control="{name}" dense'
                             )
-                    with ui.row().classes("gap-1"):
+                    with ui.row().style("gap:0.25rem"):
                         controls["diff_lock"] = ui.switch(
                             "diff lock", value=o.diff_lock, on_change=op("diff_lock")
                         ).props('data-control="diff_lock"')
@@ -164,7 +164,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             "work mode", value=o.work_mode, on_change=op("work_mode")
                         ).props('data-control="work_mode"')
 
-                with ui.card().classes("w-full"):
+                with ui.card().style("width:100%"):
                     ui.label("Environment").classes("text-subtitle2")
                     env = cmd.environment_now
 
@@ -190,7 +190,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             on_change=en("surface"),
                         )
                         .props('data-control="surface" dense')
-                        .classes("w-full")
+                        .style("width:100%")
                     )
                     lo, hi = lim.ranges["rolling_resistance"]
                     controls["rolling_resistance"] = (
@@ -203,7 +203,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             on_change=en("rolling_resistance"),
                         )
                         .props('data-control="rolling_resistance" dense')
-                        .classes("w-full")
+                        .style("width:100%")
                     )
                     lo, hi = lim.ranges["loading_force"]
                     ui.label("loading force [N]").classes("text-caption")
@@ -236,15 +236,15 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             if controls[n].value != getattr(e, n):
                                 controls[n].set_value(getattr(e, n))
 
-                with ui.card().classes("w-full"):
+                with ui.card().style("width:100%"):
                     ui.label("Faults").classes("text-subtitle2")
                     choices = fault_choices()
                     fault = (
                         ui.select(choices, value=next(iter(choices)), label="fault")
                         .props('data-role="fault" dense')
-                        .classes("w-full")
+                        .style("width:100%")
                     )
-                    with ui.row().classes("no-wrap gap-1"):
+                    with ui.row().classes("no-wrap").style("gap:0.25rem"):
                         fvalue = ui.input("VALUE", value="").props('data-role="fault_value" dense')
                         fdur = ui.number("for [s] (0: until cleared)", value=0.0, min=0.0).props(
                             'data-role="fault_duration" dense'
@@ -258,7 +258,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                         msg = await io(backend.inject_fault, text, clear, float(fdur.value or 0))
                         fault_result.set_text(msg)
 
-                    with ui.row().classes("gap-1"):
+                    with ui.row().style("gap:0.25rem"):
                         ui.button("inject", on_click=lambda: fault_call(False)).props(
                             'data-role="fault_inject" dense color=negative'
                         )
@@ -269,10 +269,12 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             'data-role="fault_clear_all" dense flat'
                         )
 
-                with ui.card().classes("w-full"):
+                with ui.card().style("width:100%"):
                     ui.label("Recording").classes("text-subtitle2")
-                    rec_label = ui.label(backend.recording() or "not recording").classes(
-                        "text-caption"
+                    rec_label = (
+                        ui.label(backend.recording() or "not recording")
+                        .classes("text-caption")
+                        .props('data-role="record_state"')
                     )
 
                     async def toggle() -> None:
@@ -284,12 +286,12 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                     ).props('data-role="record" dense')
 
             # ------------------------------------------------------------ values, plots
-            with ui.column().classes("grow gap-2"):
+            with ui.column().style("flex: 1 1 0; min-width: 0; gap: 0.5rem"):
                 value_labels: dict[str, Any] = {}
-                with ui.card().classes("w-full"):
-                    with ui.grid(columns=8).classes("w-full gap-x-3 gap-y-0"):
+                with ui.card().style("width:100%"):
+                    with ui.grid(columns=8).style("width:100%; column-gap:0.75rem; row-gap:0"):
                         for s in VALUES:
-                            with ui.column().classes("gap-0"):
+                            with ui.column().style("gap:0"):
                                 unit = f" [{s.unit}]" if s.unit else ""
                                 ui.label(f"{s.field}{unit}").classes("text-caption text-grey-7")
                                 value_labels[s.key] = (
@@ -298,9 +300,9 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                                     .classes("text-body2 text-weight-medium")
                                 )
                 plots: dict[str, Any] = {}
-                with ui.grid(columns=3).classes("w-full gap-2"):
+                with ui.grid(columns=3).style("width:100%; gap:0.5rem"):
                     for title, sigs in PLOTS.items():
-                        with ui.card().classes("p-1"):
+                        with ui.card().style("padding:0.25rem"):
                             opts = {
                                 "title": f"{title} [{plot_unit(sigs)}]",
                                 "scales": {"x": {"time": False}},
@@ -317,16 +319,16 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                             }
                             plots[title] = (
                                 ui.uplot(opts, tele.plot_data(title))
-                                .classes("w-full h-56")
+                                .style("width:100%; height:14rem")
                                 .props(f'data-plot="{slug(title)}"')
                             )
-                with ui.card().classes("w-full p-1"):
-                    with ui.row().classes("items-center gap-2"):
+                with ui.card().style("width:100%; padding:0.25rem"):
+                    with ui.row().classes("items-center").style("gap:0.5rem"):
                         ui.label("Current run against a reference run").classes("text-subtitle2")
                         ref_path = (
                             ui.input("reference: a result folder")
                             .props('data-role="reference" dense')
-                            .classes("w-96")
+                            .style("width:24rem")
                         )
                         ref_note = ui.label(
                             backend.reference.label if backend.reference else "no reference"
@@ -350,7 +352,7 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                     }
                     ref_plot = (
                         ui.uplot(ref_opts, [[], [], []])
-                        .classes("w-full h-56")
+                        .style("width:100%; height:14rem")
                         .props('data-plot="reference"')
                     )
 
@@ -382,7 +384,9 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                 if lab.text != text:
                     lab.set_text(text)
             slope = cmd.environment_now.slope
-            slope_label.set_text(f"slope {slope:.3f} rad ({100 * math.tan(slope):.1f} %)")
+            text = f"slope {slope:.3f} rad ({100 * math.tan(slope):.1f} %)"
+            if slope_label.text != text:
+                slope_label.set_text(text)
             # only the new samples go to the page; it appends them and drops what left the
             # window (a whole window per plot at 10 Hz is megabytes a second: a loaded machine
             # then cannot keep the websocket alive)
@@ -396,13 +400,17 @@ def build(backend: Backend, run_io: Callable[..., Awaitable[Any]] | None = None)
                 ui.run_javascript(f"mwmDeskAppend({json.dumps(updates)}, {tele.window_s})")
             commanding = cmd.commanding()
             o = cmd.operator
-            commander_badge.set_text(
+            badge = (
                 f"desk commands: {DIRECTIONS[o.direction]}, pedal {o.accelerator_pedal:.2f}, "
                 f"joystick {o.joystick:.2f}, brake {o.brake_pedal:.2f}"
                 if commanding
                 else "held: no page commands"
             )
-            commander_badge.props(f"color={'positive' if commanding else 'grey'}")
+            if commander_badge.text != badge:
+                commander_badge.set_text(badge)
+            colour = "positive" if commanding else "grey"
+            if commander_badge.props.get("color") != colour:
+                commander_badge.props(f"color={colour}")
             now = time.monotonic()
             if now - state["last_health"] >= 1.0:
                 state["last_health"] = now
