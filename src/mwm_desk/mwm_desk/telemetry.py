@@ -139,7 +139,8 @@ class Telemetry:
             k = 0
             if after is not None and ts and ts[-1] >= after:
                 k = bisect.bisect_right(ts, after)
-            return [ts[k:], *(list(self._series[s.key])[k:] for s in PLOTS[title])]
+            times: list[float | None] = list(ts[k:])
+            return [times, *(list(self._series[s.key])[k:] for s in PLOTS[title])]
 
     def history(self) -> dict[str, list[float]]:
         with self._lock:
