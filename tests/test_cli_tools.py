@@ -102,6 +102,7 @@ NODE_SCHEMAS = {  # a node's --help lists the parameters of its schema
     "can_bridge_node": "mwm_can_bridge.params",
     "driver_node": "mwm_cycles.driver_params",
     "recorder_node": "mwm_bringup.recorder_params",
+    "desk_node": "mwm_desk.params",
 }
 # node processes without parameters of their own: the nodes they hold have theirs
 NO_SCHEMA = {"composition"}
