@@ -1,5 +1,6 @@
 """The desk in a real browser: headless Chromium (Debian's chromium + chromium-driver, selenium)
-on the desk of a live `mwm-graph --real-time --desk` run.
+on the desk of a live `mwm-graph --real-time --desk` run; everything the page loads comes from
+the desk (nothing from the internet).
 
 With the mouse only, as a person would: the live values change, the plots scroll; direction F
 and the accelerator pedal at 90 % drive the machine forward (vehicle speed above 2 km/h, the
@@ -64,7 +65,7 @@ def browser() -> Any:
     for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
               "--window-size=1500,1500", "--disable-gpu"):  # fmt: skip
         opts.add_argument(a)
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
     return webdriver.Chrome(options=opts, service=Service(shutil.which("chromedriver")))
 
 
@@ -265,6 +266,14 @@ def test_desk_drives_the_machine_with_the_mouse(procs: ProcessGroup, tmp_path: P
 
         errors = [e for e in drv.get_log("browser") if e.get("level") == "SEVERE"]
         assert errors == [], errors
+        # everything the page loaded came from the desk itself: nothing from the internet
+        requests = {
+            json.loads(e["message"])["message"]["params"]["request"]["url"]
+            for e in drv.get_log("performance")
+            if '"Network.requestWillBeSent"' in e["message"]
+        }
+        foreign = [u for u in requests if not u.startswith((url, "about:", "data:", "blob:"))]
+        assert len(requests) > 10 and foreign == [], foreign
     finally:
         drv.quit()
     assert graph.running(), graph.output
