@@ -5,7 +5,7 @@
               [--namespace /m1] [--record DIR] [--plant-params F] [--controller-params F]
               [--controller node|can|loop] [--can-params F] [--can-interface I]
               [--can-channel C] [--can-bitrate B] [--can-hub [PORT]] [--ecu CMD]
-              [--duration S] [--analyze]
+              [--duration S] [--analyze] [--desk] [--desk-port N]
 
 The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.launch.py``
 (see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With
@@ -34,6 +34,10 @@ A failing node fails the run loudly: when any node other than the driver (and th
 (crash, kill, bad parameter, a bus that does not open) or the driver or ECU exits non-zero
 (cycle failed or aborted, e.g. the plant restarted), its last output lines go to stderr and the
 exit code is non-zero (the driver's, else 1).
+
+Desk (``--desk``, ``--desk-port N``; real time only): desk_node (:mod:`mwm_desk`) serves the
+live control desk on http://127.0.0.1:N/ in place of the scenario driver; a scenario beside it
+or the lockstep is one line, exit 2.
 
 Health (:mod:`mwm_bringup.health`): the nodes' diagnostics are judged against the documented
 bounds; the verdict (``health ok`` or ``health DEGRADED: reasons``) is printed at the end, added
