@@ -45,13 +45,12 @@ from mwm_interfaces.msg import (
 )
 
 from .commander import Commander, EnvironmentLimits
-from .page import Reference
 from .params import NODE_NAME, SCHEMA, help_text
+from .reference import Reference, load_reference
 from .telemetry import Telemetry
 
 FAULT_SERVICE = "plant_node/inject_fault"
 SERVICE_TIMEOUT_S = 3.0
-REFERENCE_POINTS = 2000
 
 
 def bind(host: str, port: int) -> socket.socket:
@@ -71,19 +70,6 @@ def bind(host: str, port: int) -> socket.socket:
         raise UserError(f"desk_host: cannot serve on {host}:{port}: {exc.strerror}") from None
     sock.listen(128)
     return sock
-
-
-def load_reference(folder: str) -> Reference:
-    """A result folder's velocity over distance (mwm-plot's finder); UserError naming it."""
-    from mwm_cycles.cycles.plotcli import load_run
-
-    run = load_run(Path(folder))
-    d = [float(x) for x in run.columns.get("distance", [])]
-    v = [float(x) for x in run.columns.get("velocity", [])]
-    if not d or len(d) != len(v):
-        raise UserError(f"{folder}: its time series has no distance and velocity columns")
-    step = max(1, len(d) // REFERENCE_POINTS)
-    return Reference(f"{folder}: {run.label}", d[::step], v[::step])
 
 
 class DeskNode(Node):

@@ -21,13 +21,13 @@ import math
 import re
 import time
 from collections.abc import Awaitable, Callable
-from dataclasses import dataclass
 from typing import Any, Protocol
 
 from mwm_common.faults import CATALOGUE
 
 from .catalogue import BY_KEY, PLOTS, VALUES, plot_unit
 from .commander import Commander, Outcome
+from .reference import Reference
 from .telemetry import LEVELS, Telemetry
 
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e")
@@ -62,15 +62,6 @@ window.mwmDeskAppend = (updates, window) => {
 
 def slug(title: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-")
-
-
-@dataclass
-class Reference:
-    """A reference run: its label and velocity [m/s] over distance [m]."""
-
-    label: str
-    distance: list[float]
-    velocity: list[float]
 
 
 class Backend(Protocol):
