@@ -90,6 +90,12 @@ def _recorder_table() -> str:
     return SCHEMA.markdown_table()
 
 
+def _desk_table() -> str:
+    from mwm_desk.params import SCHEMA
+
+    return SCHEMA.markdown_table()
+
+
 def _fault_catalogue() -> str:
     from mwm_common.faults import markdown_table
 
@@ -166,6 +172,7 @@ DOCS: list[Doc] = [
     Doc("src/mwm_foxglove/README.md", _foxglove_table, "foxglove_node parameters"),
     Doc("src/mwm_foxglove/layouts/mwm_live.json", _foxglove_layout("live")),
     Doc("src/mwm_foxglove/layouts/mwm_recording.json", _foxglove_layout("recording")),
+    Doc("src/mwm_desk/README.md", _desk_table, "desk_node parameters"),
     Doc("README.md", _explain_mode_b, "main job explanation"),
     Doc("src/mwm_cycles/README.md", _explain_mode_b, "main job explanation"),
 ]

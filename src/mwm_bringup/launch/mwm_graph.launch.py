@@ -6,17 +6,19 @@ parameter come from mwm_bringup.graph, the same description `mwm-graph` starts a
 
 Arguments: namespace, scenario ('none' or '' = no driver), drive_mode (normal | optimal | '' =
 scenario's), lockstep (true: deterministic sim time; false: real time), compose (true: plant,
-controller and driver in one process, lockstep only: mwm_bringup.compose), controller (node | can |
-loop; can and loop need lockstep:=false), plant_params, controller_params, can_params (parameter
-files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel, can_bitrate
-(the bridges' bus; '' = --can-params file, else python-can's configuration, else the bridge's
-defaults: mwm_bringup.canbus), can_hub_port (start the user-space CAN hub on this port and point
-the bridges at it; 0 = no hub, -1 = a free port), foxglove (true: the Foxglove WebSocket server,
-mwm_foxglove's foxglove_node) and foxglove_port (default 8765). In a namespace every node's
-/clock is remapped to <namespace>/clock, so that lockstep machines in two namespaces of one
-domain keep their own clocks. With a scenario, the launch shuts down when the driver exits; it
-also shuts down when any other node exits (a crash, a bad parameter or a CAN bus that does not
-open ends the run instead of leaving it hanging).
+controller and driver in one process, lockstep only: mwm_bringup.compose), controller (node |
+can | loop; can and loop need lockstep:=false), plant_params, controller_params, can_params
+(parameter files), record (rosbag2 folder, '' = off), summary_file, can_interface, can_channel,
+can_bitrate (the bridges' bus; '' = --can-params file, else python-can's configuration, else the
+bridge's defaults: mwm_bringup.canbus), can_hub_port (start the user-space CAN hub on this port
+and point the bridges at it; 0 = no hub, -1 = a free port), foxglove (true: the Foxglove
+WebSocket server, mwm_foxglove's foxglove_node) and foxglove_port (default 8765), desk (true: the
+live control desk, mwm_desk; real time and no scenario: lockstep:=false scenario:=none) and
+desk_port (default 8080). In a namespace every node's /clock is remapped to <namespace>/clock, so
+that lockstep machines in two namespaces of one domain keep their own clocks. With a scenario,
+the launch shuts down when the driver exits; it also shuts down when any other node exits (a
+crash, a bad parameter or a CAN bus that does not open ends the run instead of leaving it
+hanging).
 """
 
 from launch import LaunchDescription
@@ -30,8 +32,10 @@ from mwm_bringup.canbus import resolve_can_bus
 from mwm_bringup.graph import (
     COMPOSED,
     FOXGLOVE_PORT,
+    DESK_PORT,
     GraphConfig,
     LockstepRefused,
+    desk_port_problem,
     foxglove_port_problem,
     graph_nodes,
     remappings,
@@ -65,6 +69,9 @@ ARGS = {
     # --- Foxglove live view (mwm_foxglove) ---
     "foxglove": ("false", "true: serve every topic to Foxglove / Lichtblick (foxglove_node)"),
     "foxglove_port": (str(FOXGLOVE_PORT), "the Foxglove server's port (0 = a free one)"),
+    # --- the live control desk (mwm_desk) ---
+    "desk": ("false", "true: serve the live control desk (needs lockstep:=false scenario:=none)"),
+    "desk_port": (str(DESK_PORT), "the desk's TCP port (http://127.0.0.1:PORT/)"),
 }
 
 LOCKSTEP_REFUSAL = (
@@ -72,12 +79,12 @@ LOCKSTEP_REFUSAL = (
 )
 
 
-def _port(text):
+def _port(text, problem_of, what):
     try:
         port = int(text)
     except ValueError:
         port = None
-    problem = foxglove_port_problem(text if port is None else port, "foxglove_port:=")
+    problem = problem_of(text if port is None else port, what)
     if problem:
         raise RuntimeError(problem)
     return port
@@ -99,7 +106,9 @@ def _nodes(context, *_args, **_kwargs):
             summary_file=v["summary_file"],
             compose=v["compose"].lower() in ("true", "1", "yes"),
             foxglove=v["foxglove"].lower() in ("true", "1", "yes"),
-            foxglove_port=_port(v["foxglove_port"]),
+            foxglove_port=_port(v["foxglove_port"], foxglove_port_problem, "foxglove_port:="),
+            desk=v["desk"].lower() in ("true", "1", "yes"),
+            desk_port=_port(v["desk_port"], desk_port_problem, "desk_port:="),
         )
     except LockstepRefused:
         raise RuntimeError(LOCKSTEP_REFUSAL.format(c=v["controller"])) from None

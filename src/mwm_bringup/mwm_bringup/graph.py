@@ -46,7 +46,7 @@ FOXGLOVE_NODE = FOXGLOVE_SCHEMA.node_name
 FOXGLOVE_PORT: int = FOXGLOVE_SCHEMA["foxglove_port"].default
 
 
-def foxglove_port_problem(port: int, what: str = "foxglove_port") -> str:
+def foxglove_port_problem(port: Any, what: str = "foxglove_port") -> str:
     """'' when ``port`` is a port foxglove_node takes, else one line naming ``what``."""
     param = FOXGLOVE_SCHEMA["foxglove_port"]
     try:
@@ -56,6 +56,31 @@ def foxglove_port_problem(port: int, what: str = "foxglove_port") -> str:
         return f"{what}{sep}{port!r}: must be {param.allowed()} ({param.doc})"
     return ""
 
+
+# --- the live control desk (mwm_desk) ---
+# desk_node's name, default desk_port and its range: mwm_desk depends on mwm_bringup (health),
+# so they cannot be read from its schema here; src/mwm_desk/test/test_graph_desk.py keeps them
+# equal to mwm_desk.params
+DESK_NODE = "desk_node"
+DESK_PORT = 8080
+DESK_PORT_RANGE = (1, 65535)
+
+
+def desk_port_problem(port: Any, what: str = "desk_port") -> str:
+    """'' when ``port`` is a port desk_node takes, else one line naming ``what``."""
+    lo, hi = DESK_PORT_RANGE
+    if isinstance(port, int) and not isinstance(port, bool) and lo <= port <= hi:
+        return ""
+    sep = "" if what.endswith("=") else " "  # the launch file's desk_port:=N
+    return f"{what}{sep}{port!r}: must be a whole number in [{lo}, {hi}] (the desk's TCP port)"
+DESK_LOCKSTEP = (
+    "the desk drives the machine in real time (a person cannot follow the lockstep's machine "
+    "time): add --real-time (lockstep:=false)"
+)
+DESK_DRIVER = (
+    "the desk replaces the scenario driver (both would command operator_input): drop the "
+    "scenario (--scenario none, scenario:=none)"
+)
 
 _NS_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
@@ -172,12 +197,18 @@ class GraphConfig:
     # --- Foxglove live view (mwm_foxglove): a WebSocket server node in its own process ---
     foxglove: bool = False
     foxglove_port: int = FOXGLOVE_PORT
+    # --- the live control desk (mwm_desk): a web page that commands the machine ---
+    desk: bool = False
+    desk_port: int = DESK_PORT
 
     def __post_init__(self) -> None:
         problem = namespace_problem(self.namespace)
         if problem:
             raise ValueError(problem)
         problem = foxglove_port_problem(self.foxglove_port)
+        if problem:
+            raise ValueError(problem)
+        problem = desk_port_problem(self.desk_port)
         if problem:
             raise ValueError(problem)
         if self.drive_mode not in ("", *DRIVE_MODES):
@@ -190,6 +221,10 @@ class GraphConfig:
             raise LockstepRefused(
                 f"controller {self.controller} (an ECU on the CAN bus) runs in real time only"
             )
+        if self.desk and self.lockstep:
+            raise ValueError(DESK_LOCKSTEP)
+        if self.desk and self.driver:
+            raise ValueError(DESK_DRIVER)
         if self.compose and not self.lockstep:
             raise ValueError(
                 "compose runs the lockstep only (one process, one executor); in real time each "
@@ -300,6 +335,11 @@ def graph_nodes(cfg: GraphConfig) -> list[NodeSpec]:
     if cfg.foxglove:  # Foxglove live view: its own process, never the plant's
         fox = {"foxglove_port": cfg.foxglove_port}
         nodes.append(NodeSpec("mwm_foxglove", FOXGLOVE_NODE, FOXGLOVE_NODE, fox))
+    if cfg.desk:
+        desk: dict[str, Any] = {"desk_port": cfg.desk_port}
+        if cfg.plant_params:
+            desk["plant_params"] = cfg.plant_params
+        nodes.append(NodeSpec("mwm_desk", DESK_NODE, DESK_NODE, desk))
     return composed(nodes, cfg.namespace) if cfg.compose else nodes
 
 

@@ -5,7 +5,7 @@
               [--namespace /m1] [--record DIR] [--plant-params F] [--controller-params F]
               [--controller node|can|loop] [--can-params F] [--can-interface I]
               [--can-channel C] [--can-bitrate B] [--can-hub [PORT]] [--ecu CMD]
-              [--duration S] [--analyze]
+              [--duration S] [--analyze] [--desk] [--desk-port N]
 
 The same nodes with the same parameters as ``ros2 launch mwm_bringup mwm_graph.launch.py``
 (see :mod:`mwm_bringup.graph`), for machines where ros2launch is not installed. With
@@ -34,6 +34,10 @@ A failing node fails the run loudly: when any node other than the driver (and th
 (crash, kill, bad parameter, a bus that does not open) or the driver or ECU exits non-zero
 (cycle failed or aborted, e.g. the plant restarted), its last output lines go to stderr and the
 exit code is non-zero (the driver's, else 1).
+
+Desk (``--desk``, ``--desk-port N``; real time only): desk_node (:mod:`mwm_desk`) serves the
+live control desk on http://127.0.0.1:N/ in place of the scenario driver; a scenario beside it
+or the lockstep is one line, exit 2.
 
 Health (:mod:`mwm_bringup.health`): the nodes' diagnostics are judged against the documented
 bounds; the verdict (``health ok`` or ``health DEGRADED: reasons``) is printed at the end, added
@@ -69,10 +73,14 @@ from .graph import (
     COMPOSED,
     CONTROLLERS,
     FOXGLOVE_PORT,
+    DESK_DRIVER,
+    DESK_LOCKSTEP,
+    DESK_PORT,
     HUB_NODE,
     GraphConfig,
     LockstepRefused,
     NodeSpec,
+    desk_port_problem,
     foxglove_port_problem,
     graph_nodes,
     namespace_problem,
@@ -385,10 +393,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(prog="mwm-graph", description=doc_line(__doc__))
     ap.add_argument(
         "--scenario",
-        default="mode_b",
+        default=None,
         metavar="NAME|FILE",
         help="the driver's scenario: a shipped name (mwm-sim list) or a file; 'none' (or '') = "
-        "no driver (default mode_b)",
+        "no driver (default mode_b; none with --desk)",
     )
     ap.add_argument(
         "--drive-mode",
@@ -488,8 +496,35 @@ def main(argv: list[str] | None = None) -> int:
         metavar="N",
         help=f"the Foxglove server's port (default {FOXGLOVE_PORT}; 0 = a free one); "
         "implies --foxglove",
+    # --- the live control desk (mwm_desk) ---
+    ap.add_argument(
+        "--desk",
+        action="store_true",
+        help="serve the live control desk (a web page that watches and drives the machine; "
+        "real time, instead of the scenario driver) on http://127.0.0.1:PORT/",
+    )
+    ap.add_argument(
+        "--desk-port",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"the desk's TCP port (default {DESK_PORT}; implies --desk)",
     )
     a = ap.parse_args(argv)
+    if a.desk_port is not None:
+        a.desk = True
+    if a.desk and a.scenario is not None and a.scenario not in ("", "none"):
+        print(f"mwm-graph: --desk: {DESK_DRIVER}", file=sys.stderr)
+        return 2
+    if a.desk and not a.real_time:
+        print(f"mwm-graph: --desk: {DESK_LOCKSTEP}", file=sys.stderr)
+        return 2
+    problem = "" if a.desk_port is None else desk_port_problem(a.desk_port, "--desk-port")
+    if problem:
+        print(f"mwm-graph: {problem}", file=sys.stderr)
+        return 2
+    if a.scenario is None:
+        a.scenario = "none" if a.desk else "mode_b"
     problem = _argument_problem(a)
     if problem:
         print(f"mwm-graph: {problem}", file=sys.stderr)
@@ -509,6 +544,8 @@ def main(argv: list[str] | None = None) -> int:
             compose=a.compose,
             foxglove=a.foxglove or a.foxglove_port is not None,
             foxglove_port=FOXGLOVE_PORT if a.foxglove_port is None else a.foxglove_port,
+            desk=a.desk,
+            desk_port=a.desk_port if a.desk_port is not None else DESK_PORT,
         )
     except LockstepRefused:
         print(f"mwm-graph: {LOCKSTEP_REFUSAL.format(c=a.controller)}", file=sys.stderr)
@@ -562,6 +599,8 @@ def main(argv: list[str] | None = None) -> int:
         from .monitor import GraphMonitor
 
         monitor = GraphMonitor(cfg.namespace, Health(lockstep=cfg.lockstep))
+    if cfg.desk:
+        print(f"mwm-graph: the desk: http://127.0.0.1:{cfg.desk_port}/", flush=True)
     res = RunResult()
     try:
         code = run_graph(
