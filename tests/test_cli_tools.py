@@ -103,6 +103,7 @@ NODE_SCHEMAS = {  # a node's --help lists the parameters of its schema
     "driver_node": "mwm_cycles.driver_params",
     "recorder_node": "mwm_bringup.recorder_params",
     "desk_node": "mwm_desk.params",
+    "foxglove_node": "mwm_foxglove.params",
 }
 # node processes without parameters of their own: the nodes they hold have theirs
 NO_SCHEMA = {"composition"}

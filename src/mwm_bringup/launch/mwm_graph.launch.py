@@ -31,8 +31,8 @@ from launch_ros.actions import Node
 from mwm_bringup.canbus import resolve_can_bus
 from mwm_bringup.graph import (
     COMPOSED,
-    FOXGLOVE_PORT,
     DESK_PORT,
+    FOXGLOVE_PORT,
     GraphConfig,
     LockstepRefused,
     desk_port_problem,

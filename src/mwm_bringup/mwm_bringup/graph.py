@@ -73,6 +73,8 @@ def desk_port_problem(port: Any, what: str = "desk_port") -> str:
         return ""
     sep = "" if what.endswith("=") else " "  # the launch file's desk_port:=N
     return f"{what}{sep}{port!r}: must be a whole number in [{lo}, {hi}] (the desk's TCP port)"
+
+
 DESK_LOCKSTEP = (
     "the desk drives the machine in real time (a person cannot follow the lockstep's machine "
     "time): add --real-time (lockstep:=false)"

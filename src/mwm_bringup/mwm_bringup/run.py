@@ -72,10 +72,10 @@ from mwm_common.shutdown import (
 from .graph import (
     COMPOSED,
     CONTROLLERS,
-    FOXGLOVE_PORT,
     DESK_DRIVER,
     DESK_LOCKSTEP,
     DESK_PORT,
+    FOXGLOVE_PORT,
     HUB_NODE,
     GraphConfig,
     LockstepRefused,
@@ -496,6 +496,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="N",
         help=f"the Foxglove server's port (default {FOXGLOVE_PORT}; 0 = a free one); "
         "implies --foxglove",
+    )
     # --- the live control desk (mwm_desk) ---
     ap.add_argument(
         "--desk",

@@ -29,7 +29,10 @@ def test_the_desk_replaces_the_driver_in_real_time() -> None:
     [
         (["--desk"], "add --real-time"),
         (["--desk-port", "8081", "--real-time", "--scenario", "mode_b"], "drop the scenario"),
-        (["--desk-port", "0", "--real-time"], "--desk-port 0: must be a whole number in [1, 65535]"),
+        (
+            ["--desk-port", "0", "--real-time"],
+            "--desk-port 0: must be a whole number in [1, 65535]",
+        ),
     ],
 )
 def test_desk_combinations_that_make_no_sense(
