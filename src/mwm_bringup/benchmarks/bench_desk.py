@@ -2,7 +2,7 @@
 """The load of the live views on the real-time graph: the plant's tick and every process's CPU.
 
     source ros2_ws/install/setup.bash
-    python src/mwm_bringup/benchmarks/bench_desk.py [--seconds 20] [--scenario none]
+    python src/mwm_bringup/benchmarks/bench_desk.py [--seconds 60] [--rounds 1] [--scenario none]
 
 One run measures, one after the other and printed side by side, the same real-time graph
 (``mwm-graph --real-time --scenario none``: plant and controller, the machine standing with its
@@ -22,8 +22,10 @@ each configuration of :data:`CONFIGS`:
 Every configuration runs ``--rounds`` times (default 2), every other round in reverse order,
 so that no row always runs first under a load that changes (the figures are those of all its
 rounds). For each: after a warm-up (discovery, first messages), over ``--seconds`` of wall time, the
-plant's own tick period (``tick_period_p99_ms`` / ``_max_ms`` of its 1 s diagnostics windows:
-the median and the worst window), its overruns in the window, the real-time factor, and the
+plant's own tick period (``tick_period_p99_ms`` / ``_max_ms`` of its diagnostics at the end of
+the window; plant_node computes them over its last 60 s of ticks, so a window of 60 s or more
+(the default) leaves the start-up out: with a shorter one they include it and the output says
+so), its overruns in the window, the real-time factor, and the
 CPU of each process of the graph (``/proc``: user + system time over the window, in % of one
 core), and of the clients. The machine's load average and whether a QEMU guest runs are
 printed first: compare the rows of one run only. Runs on its own ROS_DOMAIN_ID (default 95)
@@ -51,6 +53,7 @@ REPO = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(REPO / "tests"))
 
 WARMUP_S = 4.0  # s after the plant's first diagnostics before the window starts
+PLANT_WINDOW_S = 60.0  # plant_node keeps the tick periods of its last minute (6000 ticks)
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
@@ -275,8 +278,9 @@ def measure(
                 n = len(msgs) - counts0.get(sub, 0)
                 res.client_hz[topic_of.get(sub, str(sub))] = n / wall
         window = probe.since(t0)[1:]  # the first window after t0 began before it
-        res.p99_ms = [float(d["tick_period_p99_ms"]) for d in window]
-        res.max_ms = [float(d["tick_period_max_ms"]) for d in window]
+        # plant_node's figures cover its last PLANT_WINDOW_S of ticks: the last report only
+        res.p99_ms = [float(d["tick_period_p99_ms"]) for d in window[-1:]]
+        res.max_ms = [float(d["tick_period_max_ms"]) for d in window[-1:]]
         if len(window) >= 2:
             res.overruns = int(window[-1]["overruns"]) - int(window[0]["overruns"])
             res.rtf = float(window[-1]["real_time_factor"])
@@ -316,7 +320,13 @@ def fmt(xs: list[float], f: Any) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
-    ap.add_argument("--seconds", type=float, default=20.0, help="measured window per row [s]")
+    ap.add_argument(
+        "--seconds",
+        type=float,
+        default=PLANT_WINDOW_S,
+        help=f"measured window per row [s] (>= {PLANT_WINDOW_S:g}: the plant's tick figures "
+        "without the start-up)",
+    )
     ap.add_argument(
         "--scenario", default="none", help="a driver's scenario (real time); none: no driver"
     )
@@ -324,7 +334,7 @@ def main() -> int:
     ap.add_argument(
         "--rounds",
         type=int,
-        default=2,
+        default=1,
         help="measure every configuration this often, every other round in reverse order",
     )
     a = ap.parse_args()
@@ -339,6 +349,11 @@ def main() -> int:
         f"{a.rounds} x {a.seconds:g} s per row (every other round in reverse order) after "
         f"{WARMUP_S:g} s warm-up each; scenario {a.scenario}, real time"
     )
+    if a.seconds < PLANT_WINDOW_S:
+        print(
+            f"bench_desk: --seconds {a.seconds:g} < {PLANT_WINDOW_S:g}: the plant's tick p99 and "
+            f"max cover its last {PLANT_WINDOW_S:g} s, the start-up included"
+        )
     desk = desk_available()
     if not desk:
         print("bench_desk: desk rows skipped (mwm-graph --desk is not in this tree)")
