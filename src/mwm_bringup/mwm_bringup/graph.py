@@ -15,6 +15,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
+from mwm_common.schema import Param
 from mwm_foxglove.params import SCHEMA as FOXGLOVE_SCHEMA
 
 DRIVE_MODES = ("normal", "optimal")
@@ -46,9 +47,9 @@ FOXGLOVE_NODE = FOXGLOVE_SCHEMA.node_name
 FOXGLOVE_PORT: int = FOXGLOVE_SCHEMA["foxglove_port"].default
 
 
-def foxglove_port_problem(port: Any, what: str = "foxglove_port") -> str:
-    """'' when ``port`` is a port foxglove_node takes, else one line naming ``what``."""
-    param = FOXGLOVE_SCHEMA["foxglove_port"]
+def _port_problem(param: Param, port: Any, what: str) -> str:
+    """'' when ``port`` is a value of the port parameter ``param``, else one line naming
+    ``what`` (an option, or the launch file's ``KEY:=``) and what is allowed."""
     try:
         param.check(port)
     except ValueError:
@@ -57,22 +58,23 @@ def foxglove_port_problem(port: Any, what: str = "foxglove_port") -> str:
     return ""
 
 
+def foxglove_port_problem(port: Any, what: str = "foxglove_port") -> str:
+    """'' when ``port`` is a port foxglove_node takes, else one line naming ``what``."""
+    return _port_problem(FOXGLOVE_SCHEMA["foxglove_port"], port, what)
+
+
 # --- the live control desk (mwm_desk) ---
-# desk_node's name, default desk_port and its range: mwm_desk depends on mwm_bringup (health),
-# so they cannot be read from its schema here; src/mwm_desk/test/test_graph_desk.py keeps them
+# desk_node's name and its desk_port parameter: mwm_desk depends on mwm_bringup (health), so
+# they cannot be read from its schema here; src/mwm_desk/test/test_graph_desk.py keeps them
 # equal to mwm_desk.params
 DESK_NODE = "desk_node"
-DESK_PORT = 8080
-DESK_PORT_RANGE = (1, 65535)
+DESK_PORT_PARAM = Param("desk_port", 8080, "the desk's TCP port", "", 1, 65535)
+DESK_PORT: int = DESK_PORT_PARAM.default
 
 
 def desk_port_problem(port: Any, what: str = "desk_port") -> str:
     """'' when ``port`` is a port desk_node takes, else one line naming ``what``."""
-    lo, hi = DESK_PORT_RANGE
-    if isinstance(port, int) and not isinstance(port, bool) and lo <= port <= hi:
-        return ""
-    sep = "" if what.endswith("=") else " "  # the launch file's desk_port:=N
-    return f"{what}{sep}{port!r}: must be a whole number in [{lo}, {hi}] (the desk's TCP port)"
+    return _port_problem(DESK_PORT_PARAM, port, what)
 
 
 DESK_LOCKSTEP = (

@@ -36,18 +36,13 @@ from mwm_common.diagnostics import OK, WARN, LossReport, Status, topic_counts
 from mwm_common.errors import UserError
 from mwm_common.node_main import check_declared, counting, run_node
 from mwm_common.ros_diagnostics import publish_diagnostics
+from mwm_common.ros_messages import ros_type_class
 from mwm_common.ros_params import declare
 
 from .bagcheck import RECORDER_COUNTS_KEY
 from .bagio import typestore
 from .bagwriter import BagWriter
 from .recorder_params import NODE_NAME, SCHEMA, TOPICS, help_text
-
-
-def _ros_type(msgtype: str) -> Any:
-    pkg, _, name = msgtype.split("/")
-    mod = __import__(f"{pkg}.msg", fromlist=[name])
-    return getattr(mod, name)
 
 
 class RecorderNode(Node):
@@ -86,7 +81,9 @@ class RecorderNode(Node):
         qos = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE)
         for rel in topics:
             msgtype = TOPICS[rel]
-            sub = self.create_subscription(_ros_type(msgtype), rel, lambda m: None, qos, raw=True)
+            sub = self.create_subscription(
+                ros_type_class(msgtype), rel, lambda m: None, qos, raw=True
+            )
             name = sub.topic_name
             cid = self.writer.add_topic(name, msgtype)
             self.counts[name] = 0

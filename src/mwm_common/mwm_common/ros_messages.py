@@ -44,6 +44,22 @@ def ros_class(cls: type[Message]) -> Any:
     return ros_cls
 
 
+def split_type(ros_type: str) -> tuple[str, str]:
+    """``pkg/msg/Type`` or ``pkg/Type`` -> (``pkg``, ``Type``); ValueError for anything else."""
+    parts = ros_type.split("/")
+    if len(parts) == 3 and parts[1] == "msg" and all(parts):
+        return parts[0], parts[2]
+    if len(parts) == 2 and all(parts):
+        return parts[0], parts[1]
+    raise ValueError(f"not a ROS 2 message type: {ros_type!r} (pkg/msg/Type)")
+
+
+def ros_type_class(ros_type: str) -> Any:
+    """The rclpy message class of any ``pkg/msg/Type`` (imported on the call)."""
+    package, name = split_type(ros_type)
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
 def _rosidl_fields(cls: type[Message]) -> dict[str, str]:
     out = {}
     for name, t in cls.ros_fields().items():

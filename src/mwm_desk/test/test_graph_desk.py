@@ -5,14 +5,15 @@ from __future__ import annotations
 import pytest
 from mwm_desk.params import SCHEMA
 
-from mwm_bringup.graph import DESK_NODE, DESK_PORT, DESK_PORT_RANGE, GraphConfig, graph_nodes
+from mwm_bringup.graph import DESK_NODE, DESK_PORT, DESK_PORT_PARAM, GraphConfig, graph_nodes
 from mwm_bringup.run import main
 
 
 def test_the_desk_replaces_the_driver_in_real_time() -> None:
     assert SCHEMA["desk_port"].default == DESK_PORT == 8080
     port = SCHEMA["desk_port"]
-    assert (port.lo, port.hi) == DESK_PORT_RANGE and SCHEMA.node_name == DESK_NODE
+    assert (port.lo, port.hi) == (DESK_PORT_PARAM.lo, DESK_PORT_PARAM.hi) == (1, 65535)
+    assert SCHEMA.node_name == DESK_NODE
     assert SCHEMA["desk_host"].default == "127.0.0.1"
     nodes = {n.name: n for n in graph_nodes(GraphConfig(scenario="none", lockstep=False,
                                                         desk=True, desk_port=8123))}  # fmt: skip

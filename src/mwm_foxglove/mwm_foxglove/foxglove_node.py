@@ -26,9 +26,10 @@ from mwm_common.counters import SequenceGaps
 from mwm_common.diagnostics import OK, WARN, Status
 from mwm_common.node_main import check_declared, counting, run_nodes, set_message_info, stopping
 from mwm_common.ros_diagnostics import publish_diagnostics
+from mwm_common.ros_messages import ros_type_class
 from mwm_common.ros_params import declare
 
-from .msgdef import MissingDefinition, message_definition, split_type
+from .msgdef import MissingDefinition, message_definition
 from .params import CLIENT_TOPICS, NODE_NAME, SCHEMA, help_text
 from .server import LiveServer
 
@@ -41,11 +42,6 @@ def find_msg(package: str, name: str) -> str:
     from ament_index_python.packages import get_package_share_directory
 
     return (Path(get_package_share_directory(package)) / "msg" / f"{name}.msg").read_text()
-
-
-def ros_class(ros_type: str) -> Any:
-    package, name = split_type(ros_type)
-    return getattr(__import__(f"{package}.msg", fromlist=[name]), name)
 
 
 class FoxgloveNode(Node):
@@ -63,7 +59,7 @@ class FoxgloveNode(Node):
         self.sent: dict[str, int] = {}
         self._subs: dict[str, Any] = {}
         client = {self.resolve_topic_name(t): typ for t, typ in CLIENT_TOPICS.items()}
-        self._classes = {t: ros_class(typ) for t, typ in client.items()}
+        self._classes = {t: ros_type_class(typ) for t, typ in client.items()}
         reliable = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
         self._pubs = {t: self.create_publisher(c, t, reliable) for t, c in self._classes.items()}
         # best effort never holds a publisher back; 1 s of machine_state queued for a stall
@@ -140,7 +136,7 @@ class FoxgloveNode(Node):
         for topic in wanted - set(self._subs):
             gaps = self.gaps[topic] = SequenceGaps()
             self._subs[topic] = self.create_subscription(
-                ros_class(types[topic]),
+                ros_type_class(types[topic]),
                 topic,
                 counting(gaps, self._forwarder(topic), lambda t=topic: counts.get(t, 1)),
                 self._best_effort,

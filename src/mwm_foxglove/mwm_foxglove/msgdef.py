@@ -19,6 +19,8 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 
+from mwm_common.ros_messages import split_type
+
 SEPARATOR = "=" * 80
 PRIMITIVES = frozenset(
     "bool byte char float32 float64 int8 uint8 int16 uint16 int32 uint32 int64 uint64 "
@@ -32,16 +34,6 @@ FindMsg = Callable[[str, str], str]
 
 class MissingDefinition(LookupError):
     """The .msg file of a type (or of a type it uses) is not installed."""
-
-
-def split_type(ros_type: str) -> tuple[str, str]:
-    """``pkg/msg/Type`` or ``pkg/Type`` -> (``pkg``, ``Type``); ValueError for anything else."""
-    parts = ros_type.split("/")
-    if len(parts) == 3 and parts[1] == "msg" and all(parts):
-        return parts[0], parts[2]
-    if len(parts) == 2 and all(parts):
-        return parts[0], parts[1]
-    raise ValueError(f"not a ROS 2 message type: {ros_type!r} (pkg/msg/Type)")
 
 
 def strip(text: str) -> list[str]:

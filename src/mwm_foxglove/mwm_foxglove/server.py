@@ -39,7 +39,9 @@ from foxglove.websocket import (
     StatusLevel,
 )
 
-from .msgdef import schema_name, split_type
+from mwm_common.ros_messages import split_type
+
+from .msgdef import schema_name
 
 ENCODING = "cdr"
 SCHEMA_ENCODING = "ros2msg"

@@ -6,13 +6,13 @@ from typing import Any
 
 import pytest
 
+from mwm_common.ros_messages import split_type
 from mwm_foxglove.msgdef import (
     SEPARATOR,
     MissingDefinition,
     field_type,
     message_definition,
     schema_name,
-    split_type,
 )
 
 PKG = {
